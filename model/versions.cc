@@ -1,0 +1,13 @@
+#include "model/versions.h"
+
+#include <Eigen/Core>
+#include <fcl/config.h>
+
+namespace motif {
+LibraryVersions ModelLibraryVersions() {
+  return {{"Eigen", std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) + "." +
+                        std::to_string(EIGEN_MINOR_VERSION)},
+          {"FCL", FCL_VERSION},
+          {"urdfdom", "3.x (Debian 12)"}};
+}
+}  // namespace motif

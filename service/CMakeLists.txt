@@ -1,0 +1,10 @@
+# Library part of service/ (DDS, state chart, command implementations) ...
+file(GLOB MOTIF_SERVICE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+add_library(motif_service STATIC ${MOTIF_SERVICE_SOURCES})
+target_link_libraries(motif_service PUBLIC motif_solver motif_sim motif_idl CycloneDDS::ddsc CLI11::CLI11
+                                        Threads::Threads PRIVATE motif_warnings)
+# ... and the one executable. Each subcommand is a file in cli/ that registers itself.
+file(GLOB MOTIF_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cc)
+add_executable(motif ${MOTIF_CLI_SOURCES})
+target_link_libraries(motif PRIVATE motif_service motif_warnings)
+set_target_properties(motif PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -14,8 +14,12 @@ int BodyRef::Resolve(const LinkedObjects* links) const {
 }
 
 std::string BodyRef::ToString(const Model& model) const {
-  if (slot >= 0) return "L" + std::to_string(slot + 1);
-  return body == 0 ? "world" : model.body(body).name;
+  if (slot >= 0) {
+    std::string out = std::to_string(slot + 1);
+    out.insert(out.begin(), 'L');  // (operator+ here trips a GCC 12 -Wrestrict false positive)
+    return out;
+  }
+  return body == 0 ? std::string("world") : model.body(body).name;
 }
 
 BodyRef ParseBodyRef(const Model& model, const std::string& text) {

@@ -1,0 +1,341 @@
+#include "model/tasks.h"
+
+#include "model/error.h"
+
+#include <cmath>
+
+namespace motif {
+namespace {
+
+Mat3 Skew(const Vec3& v) {
+  Mat3 S;
+  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return S;
+}
+
+std::vector<int> ParseAxes(const std::string& axes, const std::string& letters, const std::string& task) {
+  std::vector<int> out;
+  for (char c : axes) {
+    const auto k = letters.find(c);
+    if (k == std::string::npos)
+      throw InputError("task '" + task + "': component '" + std::string(1, c) + "' is not one of '" + letters + "'");
+    for (int o : out)
+      if (o == static_cast<int>(k)) throw InputError("task '" + task + "': component '" + std::string(1, c) + "' twice");
+    out.push_back(static_cast<int>(k));
+  }
+  if (out.empty() || out.size() > 3) throw InputError("task '" + task + "': expected 1 to 3 components of '" + letters + "'");
+  return out;
+}
+
+// Rates of (α, β, γ) → angular velocity for A = Rz(γ) Ry(β) Rx(α), in A's left frame.
+Mat3 EulerRateMap(const Vec3& abc) {
+  const double sb = std::sin(abc[1]), cb = std::cos(abc[1]);
+  const double sg = std::sin(abc[2]), cg = std::cos(abc[2]);
+  Mat3 E;
+  E << cg * cb, -sg, 0, sg * cb, cg, 0, -sb, 0, 1;
+  return E;
+}
+
+}  // namespace
+
+double WrapAngle(double a) {
+  a = std::remainder(a, 2.0 * M_PI);
+  return a <= -M_PI ? a + 2.0 * M_PI : a;
+}
+
+// ---------------------------------------------------------------- Task
+
+Task::Task(std::string name, int dim, BodyRef effector, BodyRef reference, BodyRef frame)
+    : name_(std::move(name)), dim_(dim), effector_(effector), reference_(reference), frame_(frame) {}
+
+Eigen::MatrixXd& Task::scratch(int k, int nq) const {
+  Eigen::MatrixXd& m = scratch_[k];
+  if (m.cols() != nq) m.resize(3, nq);
+  return m;
+}
+
+void Task::Compute(const Model& model, const Data& data, const LinkedObjects* links, Eigen::Ref<Eigen::VectorXd> x,
+                   Eigen::Ref<Eigen::MatrixXd> J) const {
+  if (x.size() != dim_ || J.rows() != dim_ || J.cols() != model.nq())
+    throw InputError("task '" + name_ + "': expected x of size " + std::to_string(dim_) + " and J of " +
+                     std::to_string(dim_) + "x" + std::to_string(model.nq()) + ", got " + std::to_string(x.size()) +
+                     " and " + std::to_string(J.rows()) + "x" + std::to_string(J.cols()));
+  DoCompute(model, data, links, x, J, true);
+}
+
+void Task::Value(const Model& model, const Data& data, const LinkedObjects* links, Eigen::Ref<Eigen::VectorXd> x) const {
+  if (x.size() != dim_)
+    throw InputError("task '" + name_ + "': expected x of size " + std::to_string(dim_) + ", got " +
+                     std::to_string(x.size()));
+  Eigen::MatrixXd none(dim_, 0);
+  DoCompute(model, data, links, x, none, false);
+}
+
+void Task::Error(const Eigen::Ref<const Eigen::VectorXd>& x_target, const Eigen::Ref<const Eigen::VectorXd>& x,
+                 Eigen::Ref<Eigen::VectorXd> e) const {
+  e = x_target - x;
+}
+
+// ---------------------------------------------------------------- position
+
+PositionTask::PositionTask(std::string name, BodyRef effector, BodyRef reference, BodyRef frame, const std::string& axes)
+    : Task(std::move(name), 0, effector, reference, frame) {
+  axes_ = ParseAxes(axes, "xyz", name_);
+  dim_ = static_cast<int>(axes_.size());
+  for (int a : axes_) components_.push_back(std::string(1, "xyz"[a]));
+}
+
+void PositionTask::DoCompute(const Model& model, const Data& data, const LinkedObjects* links,
+                             Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J, bool want_jacobian) const {
+  const int e = effector_.Resolve(links), r = reference_.Resolve(links), f = frame_.Resolve(links);
+  const Vec3 v = data.X_WB[e].translation() - data.X_WB[r].translation();
+  const Mat3 R_FW = data.X_WB[f].linear().transpose();
+  const Vec3 xf = R_FW * v;
+  for (int k = 0; k < dim_; ++k) x[k] = xf[axes_[k]];
+  if (!want_jacobian) return;
+  const int nq = model.nq();
+  Eigen::MatrixXd& Je = scratch(0, nq);
+  Eigen::MatrixXd& Jr = scratch(1, nq);
+  Eigen::MatrixXd& Jw = scratch(2, nq);
+  Eigen::MatrixXd& Jf = scratch(3, nq);
+  PointJacobian(model, data, e, data.X_WB[e].translation(), Je);
+  PointJacobian(model, data, r, data.X_WB[r].translation(), Jr);
+  RotationalJacobian(model, data, f, Jw);
+  Je -= Jr;
+  Je.noalias() += Skew(v) * Jw;
+  Jf.noalias() = R_FW * Je;
+  for (int k = 0; k < dim_; ++k) J.row(k) = Jf.row(axes_[k]);
+}
+
+// ---------------------------------------------------------------- Euler
+
+EulerTask::EulerTask(std::string name, BodyRef effector, BodyRef reference, const std::string& angles)
+    : Task(std::move(name), 0, effector, reference, reference) {
+  angles_ = ParseAxes(angles, "abc", name_);
+  dim_ = static_cast<int>(angles_.size());
+  full_ = dim_ == 3 && angles_[0] == 0 && angles_[1] == 1 && angles_[2] == 2;
+  for (int a : angles_) components_.push_back(a == 0 ? "alpha" : a == 1 ? "beta" : "gamma");
+}
+
+Mat3 EulerTask::ToRotation(const Vec3& abc) {
+  return (Eigen::AngleAxisd(abc[2], Vec3::UnitZ()) * Eigen::AngleAxisd(abc[1], Vec3::UnitY()) *
+          Eigen::AngleAxisd(abc[0], Vec3::UnitX()))
+      .toRotationMatrix();
+}
+
+Vec3 EulerTask::FromRotation(const Mat3& R) {
+  const double beta = std::atan2(-R(2, 0), std::hypot(R(0, 0), R(1, 0)));
+  return Vec3(std::atan2(R(2, 1), R(2, 2)), beta, std::atan2(R(1, 0), R(0, 0)));
+}
+
+void EulerTask::DoCompute(const Model& model, const Data& data, const LinkedObjects* links,
+                          Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J, bool want_jacobian) const {
+  const int e = effector_.Resolve(links), r = reference_.Resolve(links);
+  const Mat3 R_RW = data.X_WB[r].linear().transpose();
+  const Vec3 abc = FromRotation(R_RW * data.X_WB[e].linear());
+  for (int k = 0; k < dim_; ++k) x[k] = abc[angles_[k]];
+  if (!want_jacobian) return;
+  const int nq = model.nq();
+  Eigen::MatrixXd& Je = scratch(0, nq);
+  Eigen::MatrixXd& Jr = scratch(1, nq);
+  Eigen::MatrixXd& Jf = scratch(2, nq);
+  RotationalJacobian(model, data, e, Je);
+  RotationalJacobian(model, data, r, Jr);
+  Je -= Jr;
+  const Mat3 M = EulerRateMap(abc).inverse() * R_RW;
+  Jf.noalias() = M * Je;
+  for (int k = 0; k < dim_; ++k) J.row(k) = Jf.row(angles_[k]);
+}
+
+void EulerTask::Error(const Eigen::Ref<const Eigen::VectorXd>& x_target, const Eigen::Ref<const Eigen::VectorXd>& x,
+                      Eigen::Ref<Eigen::VectorXd> e) const {
+  if (!full_) {  // a subset of angles: the other angles are free, subtract with wrapping
+    for (int k = 0; k < dim_; ++k) e[k] = WrapAngle(x_target[k] - x[k]);
+    return;
+  }
+  const Vec3 cur(x[0], x[1], x[2]), tgt(x_target[0], x_target[1], x_target[2]);
+  const Eigen::AngleAxisd aa(ToRotation(tgt) * ToRotation(cur).transpose());
+  const Vec3 w = aa.angle() * aa.axis();
+  e = EulerRateMap(cur).inverse() * w;
+}
+
+// ---------------------------------------------------------------- polar
+
+PolarTask::PolarTask(std::string name, BodyRef effector, BodyRef reference, const Vec3& axis)
+    : Task(std::move(name), 2, effector, reference, reference), axis_(axis.normalized()) {
+  if (!(axis.norm() > 1e-12)) throw InputError("task '" + name_ + "': polar axis must be non-zero");
+  components_ = {"theta", "phi"};
+}
+
+void PolarTask::DoCompute(const Model& model, const Data& data, const LinkedObjects* links,
+                          Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J, bool want_jacobian) const {
+  const int e = effector_.Resolve(links), r = reference_.Resolve(links);
+  const Mat3 R_RW = data.X_WB[r].linear().transpose();
+  const Vec3 w = data.X_WB[e].linear() * axis_;
+  const Vec3 d = R_RW * w;
+  const double rho = std::hypot(d.x(), d.y());
+  x[0] = std::atan2(rho, d.z());
+  x[1] = std::atan2(d.y(), d.x());
+  if (!want_jacobian) return;
+  const int nq = model.nq();
+  Eigen::MatrixXd& Je = scratch(0, nq);
+  Eigen::MatrixXd& Jr = scratch(1, nq);
+  Eigen::MatrixXd& Jd = scratch(2, nq);
+  RotationalJacobian(model, data, e, Je);
+  RotationalJacobian(model, data, r, Jr);
+  Je -= Jr;
+  Jd.noalias() = (R_RW * -Skew(w)) * Je;  // ∂d/∂q
+  if (rho > 1e-9) {
+    // |d| = 1: dθ = (d_z (d_x dd_x + d_y dd_y)/ρ − ρ dd_z), dφ = (d_x dd_y − d_y dd_x)/ρ².
+    J.row(0) = (d.z() / rho) * (d.x() * Jd.row(0) + d.y() * Jd.row(1)) - rho * Jd.row(2);
+    J.row(1) = (d.x() * Jd.row(1) - d.y() * Jd.row(0)) / (rho * rho);
+  } else {
+    // At the pole θ is a cone and φ undefined: tilt along R's x axis, no φ row.
+    J.row(0) = (d.z() >= 0 ? 1.0 : -1.0) * Jd.row(0);
+    J.row(1).setZero();
+  }
+}
+
+void PolarTask::Error(const Eigen::Ref<const Eigen::VectorXd>& x_target, const Eigen::Ref<const Eigen::VectorXd>& x,
+                      Eigen::Ref<Eigen::VectorXd> e) const {
+  e[0] = x_target[0] - x[0];
+  e[1] = WrapAngle(x_target[1] - x[1]);
+}
+
+// ---------------------------------------------------------------- inclination
+
+InclinationTask::InclinationTask(std::string name, BodyRef effector, BodyRef reference, const Vec3& effector_axis,
+                                 const Vec3& reference_axis)
+    : Task(std::move(name), 1, effector, reference, reference),
+      a_E_(effector_axis.normalized()),
+      b_R_(reference_axis.normalized()) {
+  if (!(effector_axis.norm() > 1e-12) || !(reference_axis.norm() > 1e-12))
+    throw InputError("task '" + name_ + "': inclination axes must be non-zero");
+  components_ = {"angle"};
+}
+
+void InclinationTask::DoCompute(const Model& model, const Data& data, const LinkedObjects* links,
+                                Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J,
+                                bool want_jacobian) const {
+  const int e = effector_.Resolve(links), r = reference_.Resolve(links);
+  const Vec3 a = data.X_WB[e].linear() * a_E_;
+  const Vec3 b = data.X_WB[r].linear() * b_R_;
+  const Vec3 c = a.cross(b);
+  const double s = c.norm();
+  x[0] = std::atan2(s, a.dot(b));
+  if (!want_jacobian) return;
+  Vec3 n;
+  if (s > 1e-9) {
+    n = c / s;
+    last_n_ = n;
+  } else {
+    n = last_n_ - last_n_.dot(a) * a;
+    if (n.norm() < 1e-6) n = a.unitOrthogonal();
+    n.normalize();
+  }
+  const int nq = model.nq();
+  Eigen::MatrixXd& Je = scratch(0, nq);
+  Eigen::MatrixXd& Jr = scratch(1, nq);
+  RotationalJacobian(model, data, e, Je);
+  RotationalJacobian(model, data, r, Jr);
+  J.row(0).noalias() = -n.transpose() * (Je - Jr);
+}
+
+// ---------------------------------------------------------------- joint
+
+JointTask::JointTask(std::string name, std::vector<int> coordinates, const Model& model)
+    : Task(std::move(name), static_cast<int>(coordinates.size()), BodyRef::World(), BodyRef::World(), BodyRef::World()),
+      coords_(std::move(coordinates)) {
+  if (coords_.empty()) throw InputError("task '" + name_ + "': expected at least one joint");
+  for (int c : coords_) {
+    if (c < 0 || c >= model.nq())
+      throw InputError("task '" + name_ + "': coordinate index " + std::to_string(c) + " out of range");
+    components_.push_back(model.coordinate(c).name);
+  }
+}
+
+void JointTask::DoCompute(const Model&, const Data& data, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd> x,
+                          Eigen::Ref<Eigen::MatrixXd> J, bool want_jacobian) const {
+  for (int k = 0; k < dim_; ++k) x[k] = data.q[coords_[k]];
+  if (!want_jacobian) return;
+  J.setZero();
+  for (int k = 0; k < dim_; ++k) J(k, coords_[k]) = 1.0;
+}
+
+// ---------------------------------------------------------------- COM
+
+ComTask::ComTask(std::string name, BodyRef reference, BodyRef frame, const std::string& axes)
+    : Task(std::move(name), 0, BodyRef::World(), reference, frame) {
+  axes_ = ParseAxes(axes, "xyz", name_);
+  dim_ = static_cast<int>(axes_.size());
+  for (int a : axes_) components_.push_back(std::string(1, "xyz"[a]));
+}
+
+void ComTask::DoCompute(const Model& model, const Data& data, const LinkedObjects* links,
+                        Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J, bool want_jacobian) const {
+  const int r = reference_.Resolve(links), f = frame_.Resolve(links);
+  const Vec3 v = CenterOfMass(model, data) - data.X_WB[r].translation();
+  const Mat3 R_FW = data.X_WB[f].linear().transpose();
+  const Vec3 xf = R_FW * v;
+  for (int k = 0; k < dim_; ++k) x[k] = xf[axes_[k]];
+  if (!want_jacobian) return;
+  const int nq = model.nq();
+  Eigen::MatrixXd& Jc = scratch(0, nq);
+  Eigen::MatrixXd& Jr = scratch(1, nq);
+  Eigen::MatrixXd& Jw = scratch(2, nq);
+  Eigen::MatrixXd& Jf = scratch(3, nq);
+  CenterOfMassJacobian(model, data, Jc);
+  PointJacobian(model, data, r, data.X_WB[r].translation(), Jr);
+  RotationalJacobian(model, data, f, Jw);
+  Jc -= Jr;
+  Jc.noalias() += Skew(v) * Jw;
+  Jf.noalias() = R_FW * Jc;
+  for (int k = 0; k < dim_; ++k) J.row(k) = Jf.row(axes_[k]);
+}
+
+// ---------------------------------------------------------------- gaze
+
+GazeTask::GazeTask(std::string name, BodyRef camera, BodyRef target)
+    : Task(std::move(name), 2, target, camera, camera) {
+  components_ = {"yaw", "pitch"};
+}
+
+void GazeTask::DoCompute(const Model& model, const Data& data, const LinkedObjects* links,
+                         Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J, bool want_jacobian) const {
+  const int t = effector_.Resolve(links), c = reference_.Resolve(links);
+  const Vec3 u = data.X_WB[t].translation() - data.X_WB[c].translation();
+  const Mat3 R_CW = data.X_WB[c].linear().transpose();
+  const Vec3 v = R_CW * u;
+  const double h2 = v.x() * v.x() + v.y() * v.y();
+  const double h = std::sqrt(h2);
+  x[0] = std::atan2(v.y(), v.x());
+  x[1] = std::atan2(v.z(), h);
+  if (!want_jacobian) return;
+  const int nq = model.nq();
+  Eigen::MatrixXd& Jt = scratch(0, nq);
+  Eigen::MatrixXd& Jc = scratch(1, nq);
+  Eigen::MatrixXd& Jw = scratch(2, nq);
+  Eigen::MatrixXd& Jv = scratch(3, nq);
+  PointJacobian(model, data, t, data.X_WB[t].translation(), Jt);
+  PointJacobian(model, data, c, data.X_WB[c].translation(), Jc);
+  RotationalJacobian(model, data, c, Jw);
+  Jt -= Jc;
+  Jt.noalias() += Skew(u) * Jw;
+  Jv.noalias() = R_CW * Jt;  // ∂v/∂q
+  if (h > 1e-12) {
+    J.row(0) = (v.x() * Jv.row(1) - v.y() * Jv.row(0)) / h2;
+    const double n2 = h2 + v.z() * v.z();
+    // dpitch = (h dv_z − v_z dh)/(h² + v_z²), dh = (v_x dv_x + v_y dv_y)/h
+    J.row(1) = (h * Jv.row(2) - (v.z() / h) * (v.x() * Jv.row(0) + v.y() * Jv.row(1))) / n2;
+  } else {
+    J.setZero();
+  }
+}
+
+void GazeTask::Error(const Eigen::Ref<const Eigen::VectorXd>& x_target, const Eigen::Ref<const Eigen::VectorXd>& x,
+                     Eigen::Ref<Eigen::VectorXd> e) const {
+  e[0] = WrapAngle(x_target[0] - x[0]);
+  e[1] = x_target[1] - x[1];
+}
+
+}  // namespace motif

@@ -1,0 +1,265 @@
+// Every task descriptor's Jacobian against central finite differences of its value, in seeded
+// random configurations, on Baxter (when ../shared is present), on the bundled humanoid and on
+// a small robot with objects built here (relative and linked-object cases).
+#include "model/body_schema.h"
+#include "model/error.h"
+#include "model/kinematics.h"
+#include "model/tasks.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <random>
+
+namespace motif {
+namespace {
+
+Eigen::VectorXd RandomConfiguration(const Model& model, std::mt19937& rng) {
+  Eigen::VectorXd q(model.nq());
+  for (int i = 0; i < model.nq(); ++i) {
+    const Coordinate& c = model.coordinate(i);
+    double lo = c.lower, hi = c.upper;
+    if (!std::isfinite(lo) || !std::isfinite(hi)) lo = -M_PI, hi = M_PI;
+    if (c.type == JointType::kPrismatic) lo = std::max(lo, -0.5), hi = std::min(hi, 0.5);
+    q[i] = std::uniform_real_distribution<double>(lo, hi)(rng);
+  }
+  return q;
+}
+
+// Returns max |J − J_fd| / (1 + max |J_fd|) and whether the configuration was usable (the value is
+// smooth there: no angle wrap or singularity within the step).
+struct FdResult {
+  double error = 0.0;
+  bool usable = true;
+};
+
+FdResult CheckTask(const Model& model, const Task& task, const LinkedObjects* links, const Eigen::VectorXd& q,
+                   const std::function<bool(const Eigen::VectorXd&)>& usable) {
+  Data data(model);
+  ForwardKinematics(model, data, q);
+  Eigen::VectorXd x(task.dim());
+  Eigen::MatrixXd J(task.dim(), model.nq());
+  task.Compute(model, data, links, x, J);
+  FdResult r;
+  if (!usable(x)) {
+    r.usable = false;
+    return r;
+  }
+  const double h = 1e-6;
+  Eigen::MatrixXd Jfd(task.dim(), model.nq());
+  Eigen::VectorXd xp(task.dim()), xm(task.dim());
+  for (int j = 0; j < model.nq(); ++j) {
+    Eigen::VectorXd qp = q, qm = q;
+    qp[j] += h;
+    qm[j] -= h;
+    ForwardKinematics(model, data, qp);
+    task.Value(model, data, links, xp);
+    ForwardKinematics(model, data, qm);
+    task.Value(model, data, links, xm);
+    Eigen::VectorXd d = xp - xm;
+    for (int k = 0; k < d.size(); ++k)
+      if (std::abs(d[k]) > M_PI) r.usable = false;  // wrapped across ±π
+    Jfd.col(j) = d / (2 * h);
+  }
+  r.error = (J - Jfd).cwiseAbs().maxCoeff() / (1.0 + Jfd.cwiseAbs().maxCoeff());
+  return r;
+}
+
+bool Always(const Eigen::VectorXd&) { return true; }
+bool EulerUsable(const Eigen::VectorXd& x) {
+  return std::abs(x[1]) < 1.3 && std::abs(x[0]) < M_PI - 0.05 && std::abs(x[2]) < M_PI - 0.05;
+}
+bool PolarUsable(const Eigen::VectorXd& x) { return x[0] > 0.05 && x[0] < M_PI - 0.05 && std::abs(x[1]) < M_PI - 0.05; }
+bool InclinationUsable(const Eigen::VectorXd& x) { return x[0] > 0.05 && x[0] < M_PI - 0.05; }
+bool GazeUsable(const Eigen::VectorXd& x) { return std::abs(x[0]) < M_PI - 0.05 && std::abs(x[1]) < 1.5; }
+
+struct Case {
+  std::unique_ptr<Task> task;
+  std::function<bool(const Eigen::VectorXd&)> usable;
+};
+
+// All descriptor kinds between bodies a, b (and c as a third frame).
+std::vector<Case> AllKinds(const Model& model, BodyRef a, BodyRef b, BodyRef c) {
+  std::vector<Case> cases;
+  cases.push_back({std::make_unique<PositionTask>("pos_world", a, BodyRef::World(), BodyRef::World()), Always});
+  cases.push_back({std::make_unique<PositionTask>("pos_rel", a, b, b), Always});
+  cases.push_back({std::make_unique<PositionTask>("pos_rel_in_c_xz", a, b, c, "xz"), Always});
+  cases.push_back({std::make_unique<EulerTask>("euler_world", a, BodyRef::World()), EulerUsable});
+  cases.push_back({std::make_unique<EulerTask>("euler_rel", a, b), EulerUsable});
+  cases.push_back({std::make_unique<PolarTask>("polar_rel", a, b, Vec3(0.3, -0.2, 1.0)), PolarUsable});
+  cases.push_back({std::make_unique<InclinationTask>("incl_rel", a, b, Vec3::UnitZ(), Vec3::UnitX()), InclinationUsable});
+  cases.push_back({std::make_unique<ComTask>("com_world"), Always});
+  cases.push_back({std::make_unique<ComTask>("com_rel_y", b, b, "y"), Always});
+  cases.push_back({std::make_unique<GazeTask>("gaze", c, a), GazeUsable});
+  std::vector<int> coords;
+  for (int i = 0; i < model.nq(); i += 2) coords.push_back(i);
+  cases.push_back({std::make_unique<JointTask>("joints", coords, model), Always});
+  return cases;
+}
+
+void CheckAll(const Model& model, const std::vector<Case>& cases, const LinkedObjects* links, unsigned seed) {
+  std::mt19937 rng(seed);
+  for (const Case& c : cases) {
+    int used = 0;
+    for (int trial = 0; trial < 60 && used < 8; ++trial) {
+      const Eigen::VectorXd q = RandomConfiguration(model, rng);
+      const FdResult r = CheckTask(model, *c.task, links, q, c.usable);
+      if (!r.usable) continue;
+      ++used;
+      EXPECT_LT(r.error, 1e-6) << model.name() << " task " << c.task->name() << " (" << c.task->kind() << ") trial "
+                               << trial;
+    }
+    EXPECT_GE(used, 4) << "too few usable configurations for " << c.task->name();
+  }
+}
+
+// A small robot with a planar base, a 3-DOF arm on each side and two objects on a table.
+Model TwoArmModel() {
+  Model m;
+  m.set_name("two_arm");
+  auto add = [&](const std::string& name, const std::string& parent, JointType type, Vec3 xyz, Vec3 axis,
+                 double mass = 1.0) {
+    Body b;
+    b.name = name;
+    b.parent = m.BodyIndex(parent);
+    b.joint.name = name + "_joint";
+    b.joint.type = type;
+    b.joint.X_PJ.translation() = xyz;
+    b.joint.X_PJ.linear() = Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+    b.joint.axis = axis;
+    b.joint.lower = -2.0;
+    b.joint.upper = 2.0;
+    b.inertial.mass = mass;
+    b.inertial.com = Vec3(0.05, 0.01, -0.02);
+    return m.AddBody(b);
+  };
+  add("base_x", "world", JointType::kPrismatic, Vec3(0, 0, 0), Vec3::UnitX());
+  add("base_yaw", "base_x", JointType::kRevolute, Vec3(0, 0, 0.1), Vec3::UnitZ());
+  for (const std::string side : {"left", "right"}) {
+    const double s = side == "left" ? 1.0 : -1.0;
+    add(side + "_shoulder", "base_yaw", JointType::kRevolute, Vec3(0, s * 0.2, 1.0), Vec3::UnitY());
+    add(side + "_upper", side + "_shoulder", JointType::kRevolute, Vec3(0, 0, -0.05), Vec3::UnitX());
+    add(side + "_elbow", side + "_upper", JointType::kRevolute, Vec3(0.3, 0, 0), Vec3(0, 1, 1));
+    add(side + "_hand", side + "_elbow", JointType::kFixed, Vec3(0.25, 0, 0), Vec3::UnitZ(), 0.3);
+  }
+  add("head", "base_yaw", JointType::kRevolute, Vec3(0, 0, 1.3), Vec3::UnitZ());
+  add("camera", "head", JointType::kFixed, Vec3(0.05, 0, 0.05), Vec3::UnitZ(), 0.0);
+  for (const std::string obj : {"cup", "box"}) {
+    Body b;
+    b.name = obj;
+    b.parent = 0;
+    b.is_object = true;
+    b.joint.name = obj + "_fix";
+    b.joint.X_PJ.translation() = obj == "cup" ? Vec3(0.5, 0.2, 0.8) : Vec3(0.6, -0.2, 0.8);
+    b.saliency = obj == "cup" ? 0.9 : 0.6;
+    b.inertial.mass = 0.2;
+    m.AddBody(b);
+  }
+  return m;
+}
+
+TEST(TaskJacobian, TwoArmModelAllKinds) {
+  Model m = TwoArmModel();
+  CheckAll(m, AllKinds(m, BodyRef::Of(m.BodyIndex("left_hand")), BodyRef::Of(m.BodyIndex("right_hand")),
+                       BodyRef::Of(m.BodyIndex("camera"))),
+           nullptr, 1);
+}
+
+TEST(TaskJacobian, LinkedObjectsAttachedToBothHands) {
+  // Fig. 6b: L1 (cup) in the left hand, L2 (box) in the right hand, every kind between them.
+  Model m = TwoArmModel();
+  Data d(m);
+  ForwardKinematics(m, d, Eigen::VectorXd::Zero(m.nq()));
+  Attach(m, d, "cup", "left_hand");
+  Attach(m, d, "box", "right_hand");
+  LinkedObjects links(2, 0.1, 0.05);
+  links.Update(m);
+  ASSERT_EQ(links.body(0), m.BodyIndex("cup"));
+  ASSERT_EQ(links.body(1), m.BodyIndex("box"));
+  CheckAll(m, AllKinds(m, BodyRef::Linked(0), BodyRef::Linked(1), BodyRef::Of(m.BodyIndex("camera"))), &links, 2);
+}
+
+TEST(TaskJacobian, Humanoid) {
+  const std::string path = DefaultRobotPath();
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not present";
+  const Model m = LoadUrdf(path);
+  CheckAll(m, AllKinds(m, BodyRef::Of(m.BodyIndex("left_hand")), BodyRef::Of(m.BodyIndex("right_hand")),
+                       BodyRef::Of(m.BodyIndex("head_camera"))),
+           nullptr, 3);
+}
+
+TEST(TaskJacobian, Baxter) {
+  const std::string path = std::string(MOTIF_SHARED_DIR) + "/robots/baxter/baxter.urdf";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not present";
+  const Model m = LoadUrdf(path);
+  CheckAll(m, AllKinds(m, BodyRef::Of(m.BodyIndex("left_gripper")), BodyRef::Of(m.BodyIndex("right_hand")),
+                       BodyRef::Of(m.BodyIndex("head"))),
+           nullptr, 4);
+}
+
+TEST(TaskFeedback, EulerErrorIsUniqueAcrossWrap) {
+  // Target and current differ by a small rotation but their angles straddle ±π.
+  EulerTask t("e", BodyRef::Of(1), BodyRef::World());
+  Eigen::VectorXd cur(3), tgt(3), e(3);
+  cur << M_PI - 0.01, 0.2, 0.1;
+  tgt << -M_PI + 0.01, 0.2, 0.1;
+  t.Error(tgt, cur, e);
+  EXPECT_NEAR(e[0], 0.02, 1e-6);
+  EXPECT_NEAR(e[1], 0.0, 1e-6);
+  EXPECT_NEAR(e[2], 0.0, 1e-6);
+}
+
+TEST(TaskFeedback, EulerRoundTrip) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.4, 1.4);
+  for (int k = 0; k < 100; ++k) {
+    const Vec3 abc(2 * u(rng), u(rng), 2 * u(rng));
+    EXPECT_LT((EulerTask::FromRotation(EulerTask::ToRotation(abc)) - abc).norm(), 1e-12);
+  }
+}
+
+TEST(TaskFeedback, InclinationIsAccurateNearZeroAndPi) {
+  Model m = TwoArmModel();
+  Data d(m);
+  ForwardKinematics(m, d, Eigen::VectorXd::Zero(m.nq()));
+  const int cup = m.BodyIndex("cup");
+  InclinationTask same("same", BodyRef::Of(cup), BodyRef::World());
+  InclinationTask flipped("flip", BodyRef::Of(cup), BodyRef::World(), Vec3::UnitZ(), -Vec3::UnitZ());
+  Eigen::VectorXd x(1);
+  Eigen::MatrixXd J(1, m.nq());
+  same.Compute(m, d, nullptr, x, J);
+  EXPECT_NEAR(x[0], 0.0, 1e-15);
+  EXPECT_TRUE(J.allFinite());
+  flipped.Compute(m, d, nullptr, x, J);
+  EXPECT_NEAR(x[0], M_PI, 1e-15);
+  EXPECT_TRUE(J.allFinite());
+  // Tiny tilt: acos would lose half the digits, atan2 keeps them.
+  m.mutable_body(cup).joint.X_PJ.linear() = Eigen::AngleAxisd(1e-9, Vec3::UnitX()).toRotationMatrix();
+  ForwardKinematics(m, d, Eigen::VectorXd::Zero(m.nq()));
+  same.Compute(m, d, nullptr, x, J);
+  EXPECT_NEAR(x[0], 1e-9, 1e-15);
+}
+
+TEST(TaskErrors, WrongSizesAndUnboundSlotsThrow) {
+  Model m = TwoArmModel();
+  Data d(m);
+  ForwardKinematics(m, d, Eigen::VectorXd::Zero(m.nq()));
+  PositionTask t("p", BodyRef::Linked(0), BodyRef::World(), BodyRef::World());
+  Eigen::VectorXd x(3);
+  Eigen::MatrixXd J(3, m.nq());
+  EXPECT_THROW(t.Compute(m, d, nullptr, x, J), InputError);  // no table for L1
+  Eigen::VectorXd x2(2);
+  LinkedObjects links;
+  links.Update(m);
+  EXPECT_THROW(t.Compute(m, d, &links, x2, J), InputError);
+  EXPECT_THROW(PositionTask("bad", BodyRef::World(), BodyRef::World(), BodyRef::World(), "xw"), InputError);
+  EXPECT_THROW(ParseBodyRef(m, "no_such_body"), InputError);
+  EXPECT_EQ(ParseBodyRef(m, "L2").slot, 1);
+  EXPECT_EQ(ParseBodyRef(m, "cup").body, m.BodyIndex("cup"));
+}
+
+}  // namespace
+}  // namespace motif

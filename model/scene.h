@@ -3,7 +3,7 @@
 ///
 /// File format (all lengths in metres, angles in radians):
 ///   {
-///     "name": "stack_left",
+///     "name": "stack_left",                       (optional; default: the file's stem)
 ///     "description": "...",                       (optional)
 ///     "robot": {"q0": {"joint": value, ...}},      (optional start configuration)
 ///     "objects": [
@@ -11,15 +11,24 @@
 ///         "role": "object" | "obstacle" | "table",  (default "object")
 ///         "shapes": [ {"type": "cylinder", "radius": 0.04, "length": 0.12,
 ///                      "pose": {"xyz": [0,0,0], "rpy": [0,0,0]}} ],
-///                    ("box": "size": [x,y,z] full extents; "sphere": "radius";
-///                     "cylinder"/"capsule": "radius", "length" along local z)
+///                    (at least one; "box": "size": [x,y,z] full extents; "sphere": "radius";
+///                     "cylinder"/"capsule": "radius", "length" along local z; all sizes > 0;
+///                     "pose" optional, the shape in the object frame)
 ///         "pose": {"xyz": [x,y,z], "rpy": [r,p,y]}  or {"xyz": [...], "quat": [w,x,y,z]},
-///                    pose of the object frame in its parent's frame
+///                    (required) pose of the object frame in its parent's frame
 ///         "parent": "world" | "<another object>",   (default "world")
-///         "grasp": {"xyz": [...], "rpy": [...]},     (optional grasp frame in the object frame)
+///         "grasp": {"xyz": [...], "rpy": [...]},     (optional grasp frame in the object frame:
+///                    where a hand's <side>_grasp frame goes to hold it; z = approach
+///                    direction, y = jaw opening, as in the humanoid)
 ///         "saliency": 0.0 .. 1.0,                    (default 0)
 ///         "mass": kg                                 (default 0.2)
 ///       }, ... ] }
+///
+/// Poses: "xyz" defaults to 0; "rpy" as in URDF (R = Rz(yaw)·Ry(pitch)·Rx(roll)); "quat" must
+/// have norm 1 within 1e-6; neither means no rotation, both is an error. Fields not listed
+/// here, duplicate keys, non-finite numbers and duplicate object names are errors; "world" is
+/// reserved. The body of an object gets the mass at the centre of its first shape, with that
+/// shape's uniform-density inertia, and all shapes as collision geometry.
 ///
 /// Objects are listed parents first or in any order; "parent" may name an object defined
 /// later. Every malformed entry raises InputError naming the file, the entry and what was

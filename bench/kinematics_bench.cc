@@ -16,7 +16,8 @@
 //   for every segment and a string lookup per call; it is registered as
 //   KdlTreeFkPerSegment/<robot> for comparison (not matched by the 'Kinematics' filter).
 // - Hand Jacobians for KDL: TreeJntToJacSolver::JntToJac per hand (reference point: the hand
-//   frame origin, root axes, as ours). In set-up, the KDL results are checked against ours.
+//   frame origin, root axes, as ours). In set-up, the KDL results are checked against ours
+//   in all 16 configurations (counter max_diff_vs_motif).
 //
 // Heap allocations: global operator new is replaced in this file (for all of motif_bench); it
 // counts only while g_count_allocations is set, i.e. during the timed loop of these benchmarks,
@@ -280,7 +281,7 @@ void KdlForwardKinematics(KdlRobot& kdl, const KDL::JntArray& q) {
   }
 }
 
-// Largest difference between the KDL results and ours at the first configuration; +inf if
+// Largest difference between the KDL results and ours at configuration q; +inf if
 // a body was not covered.
 double KdlDisagreement(KdlRobot& kdl, const Model& model, const RobotSpec& spec, const Eigen::VectorXd& q,
                        const KDL::JntArray& q_kdl) {
@@ -324,7 +325,9 @@ void BM_KdlKinematics(benchmark::State& state, const RobotSpec& spec) {
     state.SkipWithError("could not build the KDL tree");
     return;
   }
-  const double err = KdlDisagreement(*kdl, model, spec, qs[0], kdl->qs[0]);
+  double err = 0.0;
+  for (int c = 0; c < kNumConfigurations; ++c) err = std::max(err, KdlDisagreement(*kdl, model, spec, qs[c], kdl->qs[c]));
+  state.counters["max_diff_vs_motif"] = err;
   if (!(err < 1e-9)) {
     state.SkipWithError(("KDL and motif disagree by " + std::to_string(err)).c_str());
     return;

@@ -1,0 +1,215 @@
+// Ipopt adapter: translates Problem to Ipopt's TNLP (bounds only, no constraints,
+// limited-memory Hessian) and Ipopt's outcome to SolveResult. Adds nothing to the problem.
+#include "solver/optim/backend.h"
+
+#include "model/error.h"
+
+#include <IpIpoptApplication.hpp>
+#include <IpTNLP.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+
+namespace motif::opt {
+namespace {
+
+using Ipopt::Index;
+using Ipopt::Number;
+
+class Adapter : public Ipopt::TNLP {
+ public:
+  Adapter(Problem& problem, const Eigen::VectorXd& x0, const SolverOptions& options)
+      : problem_(problem), x0_(x0), options_(options), start_(std::chrono::steady_clock::now()) {
+    best_x_ = x0;
+  }
+
+  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag, IndexStyleEnum& style) override {
+    n = problem_.num_variables();
+    m = 0;
+    nnz_jac_g = 0;
+    nnz_h_lag = 0;
+    style = C_STYLE;
+    return true;
+  }
+
+  bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index, Number*, Number*) override {
+    const Eigen::VectorXd lo = problem_.lower_bounds(), hi = problem_.upper_bounds();
+    for (Index i = 0; i < n; ++i) {
+      x_l[i] = std::isfinite(lo[i]) ? lo[i] : -1e20;
+      x_u[i] = std::isfinite(hi[i]) ? hi[i] : 1e20;
+    }
+    return true;
+  }
+
+  bool get_starting_point(Index n, bool init_x, Number* x, bool, Number*, Number*, Index, bool, Number*) override {
+    if (init_x)
+      for (Index i = 0; i < n; ++i) x[i] = x0_[i];
+    return true;
+  }
+
+  bool eval_f(Index n, const Number* x, bool, Number& obj_value) override {
+    return Guard([&] {
+      const Eigen::Map<const Eigen::VectorXd> xv(x, n);
+      if (have_f_ && xv == f_x_) {
+        obj_value = f_;
+        return;
+      }
+      f_x_ = xv;
+      f_ = problem_.Evaluate(f_x_, nullptr);
+      have_f_ = true;
+      obj_value = f_;
+      Track(f_x_, f_);
+    });
+  }
+
+  bool eval_grad_f(Index n, const Number* x, bool, Number* grad_f) override {
+    return Guard([&] {
+      const Eigen::Map<const Eigen::VectorXd> xv(x, n);
+      if (!(have_g_ && xv == g_x_)) {
+        g_x_ = xv;
+        const double f = problem_.Evaluate(g_x_, &grad_);
+        have_g_ = true;
+        Track(g_x_, f);
+      }
+      Eigen::Map<Eigen::VectorXd>(grad_f, n) = grad_;
+    });
+  }
+
+  bool eval_g(Index, const Number*, bool, Index, Number*) override { return true; }
+  bool eval_jac_g(Index, const Number*, bool, Index, Index, Index*, Index*, Number*) override { return true; }
+
+  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number obj_value, Number, Number, Number, Number,
+                             Number, Number, Number, Index, const Ipopt::IpoptData*,
+                             Ipopt::IpoptCalculatedQuantities*) override {
+    iterations_ = iter;
+    if (options_.record_history) history_.push_back(obj_value);
+    if (options_.time_limit > 0 && Elapsed() > options_.time_limit) {
+      time_out_ = true;
+      return false;
+    }
+    return true;
+  }
+
+  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number*, const Number*, Index,
+                         const Number*, const Number*, Number obj_value, const Ipopt::IpoptData*,
+                         Ipopt::IpoptCalculatedQuantities*) override {
+    final_x_ = Eigen::Map<const Eigen::VectorXd>(x, n);
+    final_f_ = obj_value;
+    have_final_ = final_x_.allFinite() && std::isfinite(final_f_);
+  }
+
+  double Elapsed() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+  Problem& problem_;
+  Eigen::VectorXd x0_;
+  SolverOptions options_;
+  std::chrono::steady_clock::time_point start_;
+  Eigen::VectorXd f_x_, g_x_, grad_, best_x_, final_x_;
+  double f_ = 0, best_f_ = INFINITY, final_f_ = 0;
+  bool have_f_ = false, have_g_ = false, have_final_ = false, time_out_ = false;
+  int iterations_ = 0;
+  std::vector<double> history_;
+  std::string error_;
+
+ private:
+  template <class F>
+  bool Guard(F&& f) {
+    try {
+      f();
+      return true;
+    } catch (const std::exception& e) {
+      error_ = e.what();  // Ipopt treats a failed evaluation as an invalid point and backs off
+      return false;
+    }
+  }
+  void Track(const Eigen::VectorXd& x, double f) {
+    if (f < best_f_) {
+      best_f_ = f;
+      best_x_ = x;
+    }
+  }
+};
+
+bool SetOption(Ipopt::IpoptApplication& app, const std::string& key, const std::string& value) {
+  char* end = nullptr;
+  const long iv = std::strtol(value.c_str(), &end, 10);
+  if (end && *end == '\0' && !value.empty()) return app.Options()->SetIntegerValue(key, static_cast<Index>(iv));
+  const double dv = std::strtod(value.c_str(), &end);
+  if (end && *end == '\0' && !value.empty()) return app.Options()->SetNumericValue(key, dv);
+  return app.Options()->SetStringValue(key, value);
+}
+
+}  // namespace
+
+SolveResult SolveIpopt(Problem& problem, const Eigen::VectorXd& x0, const SolverOptions& options) {
+  SolveResult r;
+  r.solver = "ipopt";
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  app->Options()->SetIntegerValue("print_level", 0);
+  app->Options()->SetStringValue("sb", "yes");
+  app->Options()->SetStringValue("hessian_approximation", "limited-memory");
+  app->Options()->SetIntegerValue("max_iter", options.max_iterations);
+  app->Options()->SetNumericValue("tol", options.tolerance);
+  for (const auto& [key, value] : options.extra)
+    if (!SetOption(*app, key, value)) {
+      r.status = SolveStatus::kInvalidInput;
+      r.message = "Ipopt rejected option '" + key + "' = '" + value + "'";
+      r.x = x0;
+      return r;
+    }
+  if (app->Initialize() != Ipopt::Solve_Succeeded) {
+    r.status = SolveStatus::kFailed;
+    r.message = "Ipopt failed to initialise";
+    r.x = x0;
+    return r;
+  }
+  Ipopt::SmartPtr<Adapter> nlp = new Adapter(problem, x0, options);
+  const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
+  r.wall_time_s = nlp->Elapsed();
+  r.iterations = nlp->iterations_;
+  r.history = nlp->history_;
+  switch (status) {
+    case Ipopt::Solve_Succeeded:
+      r.status = SolveStatus::kConverged;
+      r.message = "Ipopt: optimal solution found";
+      break;
+    case Ipopt::Solved_To_Acceptable_Level:
+      r.status = SolveStatus::kConverged;
+      r.message = "Ipopt: solved to acceptable level";
+      break;
+    case Ipopt::Maximum_Iterations_Exceeded:
+      r.status = SolveStatus::kIterationLimit;
+      r.message = "Ipopt: maximum number of iterations exceeded";
+      break;
+    case Ipopt::Maximum_CpuTime_Exceeded:
+      r.status = SolveStatus::kTimeLimit;
+      r.message = "Ipopt: maximum CPU time exceeded";
+      break;
+    case Ipopt::User_Requested_Stop:
+      r.status = nlp->time_out_ ? SolveStatus::kTimeLimit : SolveStatus::kFailed;
+      r.message = nlp->time_out_ ? "Ipopt: stopped at the time limit" : "Ipopt: stopped";
+      break;
+    default:
+      r.status = SolveStatus::kFailed;
+      r.message = "Ipopt: return status " + std::to_string(static_cast<int>(status));
+      if (!nlp->error_.empty()) r.message += " (" + nlp->error_ + ")";
+      break;
+  }
+  // Report Ipopt's final point when it has one, else the best point it evaluated.
+  if (nlp->have_final_ && r.status != SolveStatus::kFailed) {
+    r.x = nlp->final_x_;
+    r.cost = nlp->final_f_;
+  } else if (std::isfinite(nlp->best_f_)) {
+    r.x = nlp->best_x_;
+    r.cost = nlp->best_f_;
+  } else {
+    r.x = x0;
+    r.cost = NAN;
+  }
+  return r;
+}
+
+}  // namespace motif::opt

@@ -1,0 +1,49 @@
+#pragma once
+/// One problem interface that every optimisation backend takes.
+///
+///   minimise f(x) over x ∈ ℝⁿ subject to lower ≤ x ≤ upper.
+///
+/// A Problem evaluates the cost and its gradient in one call (there is no "value first, then
+/// derivative" ordering to get wrong). Backends (backend.h) only translate between this
+/// interface and a library (Ipopt, NLopt); they add nothing to the problem.
+///
+/// Evaluate() is the checked, non-virtual entry point: it rejects a wrong-sized or
+/// non-finite x with InputError, counts evaluations, and reports a non-finite cost or
+/// gradient as InputError naming the problem (a backend turns that into status "failed").
+#include <Eigen/Core>
+
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace motif::opt {
+
+class Problem {
+ public:
+  virtual ~Problem() = default;
+
+  virtual std::string name() const = 0;
+  virtual int num_variables() const = 0;
+  /// Bounds (size n each; ±infinity for none). Default: unbounded.
+  virtual Eigen::VectorXd lower_bounds() const;
+  virtual Eigen::VectorXd upper_bounds() const;
+
+  /// f(x); if grad is non-null also ∇f(x) (resized to n).
+  double Evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad);
+
+  /// Named parts of the cost at x (for reports); default: {"total", f(x)}.
+  virtual std::vector<std::pair<std::string, double>> Breakdown(const Eigen::VectorXd& x);
+
+  int evaluations() const { return evaluations_; }
+  int gradient_evaluations() const { return gradient_evaluations_; }
+  void ResetCounters() { evaluations_ = gradient_evaluations_ = 0; }
+
+ protected:
+  virtual double DoEvaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad) = 0;
+
+ private:
+  int evaluations_ = 0;
+  int gradient_evaluations_ = 0;
+};
+
+}  // namespace motif::opt

@@ -95,8 +95,12 @@ class LocationTracker : public nlohmann::json_sax<Json> {
       }
     }
     const std::string path = Path();
-    error_ = (path.empty() ? std::string() : path + ": ") + "malformed JSON near line " + std::to_string(line) +
-             ", column " + std::to_string(column) + ": " + what;
+    error_ = path.empty() ? std::string() : path + ": ";
+    // Syntax errors carry nlohmann's own "at line L, column C"; others (number overflow) do not.
+    if (what.find(" at line ") != std::string::npos)
+      error_ += "malformed JSON: " + what;
+    else
+      error_ += "malformed JSON near line " + std::to_string(line) + ", column " + std::to_string(column) + ": " + what;
     return false;
   }
 
@@ -109,9 +113,14 @@ class LocationTracker : public nlohmann::json_sax<Json> {
     std::set<std::string> keys;
   };
 
-  // A scalar or a closed container completed one element of the enclosing array.
+  // A scalar or a closed container completed one element of the enclosing array, or the
+  // value of the enclosing object's current key.
   bool Value() {
-    if (!stack_.empty() && stack_.back().is_array) ++stack_.back().index;
+    if (stack_.empty()) return true;
+    if (stack_.back().is_array)
+      ++stack_.back().index;
+    else
+      stack_.back().key.clear();
     return true;
   }
 

@@ -1,0 +1,65 @@
+#pragma once
+/// Secondary objectives H(q) for the null space of the IK step (paper eq. (4)).
+///
+/// A SecondaryCost evaluates H and its gradient ∂H/∂q (size nq) in one call, at the state
+/// held by a Data filled by ForwardKinematics. Costs are pluggable: the controller sums any
+/// number of them (joint limits here, collision proximity in collision_cost.h). A cost that
+/// is twice continuously differentiable can offer Hessian-vector products, which an adjoint
+/// (backpropagation through the rollout) needs when the cost acts inside an optimised rollout.
+#include "model/kinematics.h"
+
+#include <Eigen/Core>
+
+namespace motif {
+
+class SecondaryCost {
+ public:
+  virtual ~SecondaryCost() = default;
+  virtual const char* name() const = 0;
+
+  /// H at data.q; adds ∂H/∂q to `gradient` (size nq). `data` must come from
+  /// ForwardKinematics(model, data, q) for this model. Throws InputError on a size mismatch.
+  double Evaluate(const Model& model, const Data& data, Eigen::Ref<Eigen::VectorXd> gradient);
+
+  /// True if H is C² and AddHessianTimes is implemented.
+  virtual bool has_hessian() const { return false; }
+  /// out += ∇²H(data.q) v. The default throws std::logic_error (no Hessian).
+  virtual void AddHessianTimes(const Model& model, const Data& data, const Eigen::Ref<const Eigen::VectorXd>& v,
+                               Eigen::Ref<Eigen::VectorXd> out) const;
+
+ protected:
+  virtual double DoEvaluate(const Model& model, const Data& data, Eigen::Ref<Eigen::VectorXd> gradient) = 0;
+};
+
+/// Joint-limit avoidance, zero in the middle of every range and C² everywhere:
+///
+///     H = w Σ_i s_i³,   s_i = max(0, (q_lo,i + b_i − q_i)/b_i) + max(0, (q_i − q_hi,i + b_i)/b_i)
+///
+/// with the band b_i = band · (q_hi,i − q_lo,i): the cost starts b_i inside a limit and is w at
+/// the limit. ∂H/∂q_i = ∓3 w s_i²/b_i, ∂²H/∂q_i² = 6 w s_i/b_i² (diagonal Hessian).
+/// Continuous joints, and joints listed as excluded, have no cost.
+class JointLimitCost final : public SecondaryCost {
+ public:
+  /// band in (0, 0.5]; weight ≥ 0. Throws InputError otherwise.
+  explicit JointLimitCost(const Model& model, double band = 0.1, double weight = 1.0);
+  const char* name() const override { return "joint_limits"; }
+  /// Removes coordinate i from the cost (e.g. a mobile base). Throws InputError if out of range.
+  void Exclude(int coordinate);
+
+  bool has_hessian() const override { return true; }
+  void AddHessianTimes(const Model& model, const Data& data, const Eigen::Ref<const Eigen::VectorXd>& v,
+                       Eigen::Ref<Eigen::VectorXd> out) const override;
+
+  /// Smallest distance to a limit over the limited joints, relative to the range (0: at a
+  /// limit, 0.5: every joint centred; negative: outside). Infinity without limited joints.
+  static double RelativeMargin(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q);
+
+ protected:
+  double DoEvaluate(const Model& model, const Data& data, Eigen::Ref<Eigen::VectorXd> gradient) override;
+
+ private:
+  Eigen::VectorXd lower_, upper_, band_;  // band_ 0: no cost for this coordinate
+  double weight_;
+};
+
+}  // namespace motif

@@ -279,7 +279,7 @@
     <child link="left_shoulder_roll_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.35" upper="2.8" effort="60" velocity="2"/>
+    <limit lower="-0.6" upper="2.8" effort="60" velocity="2"/>
   </joint>
   <link name="left_shoulder_roll_link">
     <inertial>
@@ -504,7 +504,7 @@
     <child link="right_shoulder_roll_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-2.8" upper="0.35" effort="60" velocity="2"/>
+    <limit lower="-2.8" upper="0.6" effort="60" velocity="2"/>
   </joint>
   <link name="right_shoulder_roll_link">
     <inertial>

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -315,6 +316,9 @@ std::vector<BadCase> BadCases() {
   };
 }
 
+// ctest lists the parameter: print its label, not its bytes.
+void PrintTo(const BadCase& c, std::ostream* os) { *os << c.label; }
+
 class MalformedScene : public ::testing::TestWithParam<BadCase> {};
 
 TEST_P(MalformedScene, ThrowsInputErrorNamingFileAndEntry) {
@@ -324,7 +328,7 @@ TEST_P(MalformedScene, ThrowsInputErrorNamingFileAndEntry) {
   for (const std::string& part : c.expected) EXPECT_NE(message.find(part), std::string::npos) << "'" << part << "' not in: " << message;
 }
 
-INSTANTIATE_TEST_SUITE_P(AllCases, MalformedScene, ::testing::ValuesIn(BadCases()),
+INSTANTIATE_TEST_SUITE_P(Scene, MalformedScene, ::testing::ValuesIn(BadCases()),
                          [](const ::testing::TestParamInfo<BadCase>& param_info) {
                            std::string name;
                            for (const char* p = param_info.param.label; *p; ++p)

@@ -296,16 +296,16 @@ struct CollisionAccess {
     const unsigned iters = static_cast<unsigned>(std::max(1, opt.gjk_max_iterations));
     double d = 0.0;
     Vec3 pa = Vec3::Zero(), pb = Vec3::Zero();
-    bool need_mpr = false;
-    if (opt.penetration == PenetrationMethod::kEpa) {
+    // GJK first (its tolerance sets the accuracy of separated distances and nearest points);
+    // only penetrating pairs go on to EPA or MPR.
+    bool need_mpr = !fd::GJKDistance<double>(oa, ca.support, ob, cb.support, iters, opt.gjk_tolerance, &d, &pa, &pb);
+    if (need_mpr && opt.penetration == PenetrationMethod::kEpa) {
       try {
-        fd::GJKSignedDistance<double>(oa, ca.support, ob, cb.support, iters, opt.gjk_tolerance, &d, &pa, &pb);
+        fd::GJKSignedDistance<double>(oa, ca.support, ob, cb.support, iters, opt.epa_tolerance, &d, &pa, &pb);
         need_mpr = !std::isfinite(d) || !pa.allFinite() || !pb.allFinite();
       } catch (const std::exception&) {
         need_mpr = true;  // EPA gave up on a degenerate polytope
       }
-    } else {
-      need_mpr = !fd::GJKDistance<double>(oa, ca.support, ob, cb.support, iters, opt.gjk_tolerance, &d, &pa, &pb);
     }
     const Vec3 centres = cd.X_WG_[sb].translation() - cd.X_WG_[sa].translation();
     if (need_mpr) {
@@ -318,17 +318,26 @@ struct CollisionAccess {
         r.p_WA = pos + 0.5 * depth * n;
         r.p_WB = pos - 0.5 * depth * n;
         r.normal = n;
-      } else {  // touching
+      } else {  // GJK saw contact, MPR none: touching within the tolerances
         r.distance = 0.0;
-        r.p_WA = r.p_WB = 0.5 * (pa + pb);
-        r.normal = NormalFrom(0, pa, pb, centres);
+        r.p_WA = r.p_WB = 0.5 * (cd.X_WG_[sa].translation() + cd.X_WG_[sb].translation());
+        r.normal = NormalFrom(0, pa, pa, centres);
       }
       return;
     }
     r.distance = d;
     r.p_WA = pa;
     r.p_WB = pb;
-    r.normal = NormalFrom(d, pa, pb, centres);
+    if ((pb - pa).norm() > 1e-12) {
+      r.normal = NormalFrom(d, pa, pb, centres);
+      return;
+    }
+    // Touching: the points coincide; take the contact normal from MPR if it finds one.
+    Vec3 pos, dir;
+    double depth = 0.0;
+    const bool mpr = fd::GJKCollide<double>(oa, ca.support, ca.center, ob, cb.support, cb.center, iters,
+                                            opt.gjk_tolerance, &pos, &depth, &dir);
+    r.normal = NormalFrom(0, pa, pb, mpr ? dir : centres);
   }
 
   static void ShapeDistance(const CollisionModel& cm, const Data& data, CollisionData& cd, int k, double cutoff,
@@ -475,8 +484,9 @@ CollisionModel::CollisionModel(const Model& model, CollisionOptions options) : o
   if (options_.reference_q.size() != 0 && options_.reference_q.size() != model.nq())
     throw InputError("collision model: reference_q has " + std::to_string(options_.reference_q.size()) +
                      " entries, model '" + model.name() + "' has " + std::to_string(model.nq()) + " coordinates");
-  if (!(options_.gjk_tolerance > 0.0))
-    throw InputError("collision model: gjk_tolerance must be > 0, got " + std::to_string(options_.gjk_tolerance));
+  if (!(options_.gjk_tolerance > 0.0) || !(options_.epa_tolerance > 0.0))
+    throw InputError("collision model: gjk_tolerance and epa_tolerance must be > 0, got " +
+                     std::to_string(options_.gjk_tolerance) + " and " + std::to_string(options_.epa_tolerance));
   auto store = std::make_shared<ShapeStore>();
   const int nb = model.num_bodies();
   body_first_shape_.assign(nb, 0);

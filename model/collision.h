@@ -39,17 +39,16 @@
 ///   sphere/capsule vs sphere/capsule  fcl capsuleCapsuleDistance (a sphere is a capsule of
 ///                                     length 0): exact, signed, also when penetrating;
 ///   sphere vs box, sphere vs cylinder fcl sphereBoxDistance / sphereCylinderDistance when
-///                                     separated, libccd GJK/EPA when penetrating;
-///   any other pair (box, cylinder, mesh hull)  GJK when separated, EPA when penetrating —
-///                                     the libccd path that fcl::distance takes with
-///                                     GST_LIBCCD and enable_signed_distance, called on
-///                                     libccd objects kept in CollisionData.
-/// If EPA fails on a degenerate configuration, MPR (libccd) gives the depth instead.
+///                                     separated, as below when penetrating;
+///   any other pair (box, cylinder, mesh hull)  libccd GJK (fcl::detail::GJKDistance, the
+///                                     routine fcl::distance runs with GST_LIBCCD) on libccd
+///                                     objects kept in CollisionData; when penetrating, MPR
+///                                     or FCL's EPA (PenetrationMethod).
+/// Penetration depths of libccd pairs come from MPR by default (see PenetrationMethod).
 /// The distance of a body pair is the minimum over its shape pairs.
 ///
-/// Allocation: separated pairs never allocate; FCL's EPA allocates internally (libccd
-/// polytope, std::unordered_set) for every penetrating pair that is not sphere/capsule vs
-/// sphere/capsule. The first query after UpdatePairs may grow CollisionData's buffers.
+/// Allocation: queries do not allocate (with the default MPR also not for penetrating pairs;
+/// FCL's EPA allocates). The first query after UpdatePairs may grow CollisionData's buffers.
 ///
 /// Meshes: binary and ASCII STL (scaled by Geometry::size) are represented by the convex
 /// hull of their vertices (a conservative stand-in for the mesh: distances are never
@@ -74,10 +73,20 @@ struct ShapeStore;   // FCL shapes and mesh vertices (collision.cc)
 struct CcdObject;    // per-query libccd object of one shape (collision.cc)
 }  // namespace collision_internal
 
-/// How a penetration depth is computed for the pairs that go through libccd.
+/// How the depth of a penetrating pair is found when it goes through libccd (every pair except
+/// sphere/capsule vs sphere/capsule, whose signed distance is exact).
 enum class PenetrationMethod {
-  kEpa,  ///< expanding polytope: minimal translation depth (FCL's signed distance); default
-  kMpr,  ///< Minkowski portal refinement: cheaper, no allocation, depth along an estimated direction
+  /// libccd's Minkowski portal refinement (ccdMPRPenetration): robust, allocation-free; the
+  /// depth is measured along the portal direction found from the shape centres, which equals
+  /// the minimal depth in symmetric cases (sphere–sphere, face contacts) and is close to it
+  /// otherwise. Default.
+  kMpr,
+  /// FCL's EPA — the computation fcl::distance does with GST_LIBCCD and enable_signed_distance
+  /// (minimal translation depth). Warning: Debian's libfcl 0.7 is built with assertions, and
+  /// its EPA asserts (aborting the process) on some near-degenerate polytopes, more often the
+  /// smaller epa_tolerance is (FCL issue #322). It also allocates. A thrown FCL error falls
+  /// back to MPR; an assertion cannot be caught.
+  kEpa,
 };
 
 struct CollisionOptions {
@@ -95,10 +104,13 @@ struct CollisionOptions {
   /// In `exclude`, "*" matches every body: {"head", "*"} removes every pair of the head.
   std::vector<std::pair<std::string, std::string>> include;
   std::vector<std::pair<std::string, std::string>> exclude;
-  /// libccd GJK/EPA: stop when the distance improves by less than this [m]; iteration cap.
-  double gjk_tolerance = 1e-9;
-  int gjk_max_iterations = 500;
-  PenetrationMethod penetration = PenetrationMethod::kEpa;
+  /// libccd GJK: stop when the distance improves by less than this [m]. It bounds the error of
+  /// distances of curved shapes, and (roughly as its square root) that of their nearest points
+  /// and normals: 1e-9 leaves gradient errors of ~1e-4 relative for cylinder pairs, 1e-12 ~5e-6.
+  double gjk_tolerance = 1e-12;
+  int gjk_max_iterations = 1000;
+  PenetrationMethod penetration = PenetrationMethod::kMpr;
+  double epa_tolerance = 1e-6;  ///< kEpa only: stop when the depth bounds are this close [m]
 };
 
 enum class PairKind { kSelf, kEnvironment };

@@ -1,0 +1,156 @@
+#include "solver/optim/movement_problem.h"
+
+#include "model/error.h"
+
+namespace motif::opt {
+
+const char* GradientModeName(GradientMode mode) {
+  return mode == GradientMode::kAdjoint ? "adjoint" : "finite-difference";
+}
+
+MovementProblem::MovementProblem(MovementSetup setup) : setup_(std::move(setup)) {
+  const std::string n = "movement problem '" + setup_.name + "'";
+  if (!setup_.controller) throw InputError(n + ": no controller");
+  const Controller& c = *setup_.controller;
+  const int K = c.attractor().num_via_points();
+  const int d = static_cast<int>(setup_.rows.size());
+  if (K < 1) throw InputError(n + ": the controller has no via-points");
+  if (d < 1) throw InputError(n + ": no task rows to optimise");
+  for (int r : setup_.rows)
+    if (r < 0 || r >= c.task_dim())
+      throw InputError(n + ": task row " + std::to_string(r) + " out of range (controller has " +
+                       std::to_string(c.task_dim()) + ")");
+  auto check = [&](const Eigen::MatrixXd& m, const char* what) {
+    if (m.rows() != d || m.cols() != K)
+      throw InputError(n + ": " + what + " must be " + std::to_string(d) + "x" + std::to_string(K) + ", got " +
+                       std::to_string(m.rows()) + "x" + std::to_string(m.cols()));
+  };
+  check(setup_.initial, "initial via-points");
+  check(setup_.lower, "lower bounds");
+  check(setup_.upper, "upper bounds");
+  if (!setup_.initial.allFinite()) throw InputError(n + ": initial via-points must be finite");
+  if (!((setup_.lower.array() <= setup_.initial.array()) && (setup_.initial.array() <= setup_.upper.array())).all())
+    throw InputError(n + ": the initial via-points must lie within their bounds");
+  if (setup_.q_start.size() != c.nq())
+    throw InputError(n + ": start configuration has " + std::to_string(setup_.q_start.size()) + " entries, expected " +
+                     std::to_string(c.nq()));
+  for (const auto& t : setup_.state_terms)
+    if (!t.term || !(t.weight >= 0)) throw InputError(n + ": every cost term needs a weight >= 0");
+  for (const auto& t : setup_.trajectory_terms)
+    if (!t.term || !(t.weight >= 0)) throw InputError(n + ": every cost term needs a weight >= 0");
+  if (setup_.gradient == GradientMode::kAdjoint && !setup_.adjoint)
+    throw InputError(n + ": the adjoint gradient was asked for but no rollout adjoint is available");
+  if (!(setup_.fd_step > 0)) throw InputError(n + ": fd_step must be > 0");
+  targets_ = c.attractor().resolved_targets();
+  data_ = std::make_unique<Data>(c.model());
+}
+
+Eigen::VectorXd MovementProblem::Flatten(const Eigen::MatrixXd& m) {
+  Eigen::VectorXd v(m.size());
+  for (int k = 0; k < m.cols(); ++k) v.segment(k * m.rows(), m.rows()) = m.col(k);
+  return v;
+}
+
+Eigen::MatrixXd MovementProblem::Unflatten(const Eigen::VectorXd& theta) const {
+  const int d = via_point_dim(), K = num_via_points();
+  if (theta.size() != d * K)
+    throw InputError("movement problem '" + setup_.name + "': expected " + std::to_string(d * K) + " variables, got " +
+                     std::to_string(theta.size()));
+  Eigen::MatrixXd m(d, K);
+  for (int k = 0; k < K; ++k) m.col(k) = theta.segment(k * d, d);
+  return m;
+}
+
+double MovementProblem::Run(const Eigen::VectorXd& theta, bool want_state_gradient) {
+  const int d = via_point_dim(), K = num_via_points();
+  for (int k = 0; k < K; ++k)
+    for (int j = 0; j < d; ++j) targets_(setup_.rows[j], k) = theta[k * d + j];
+  Controller& c = *setup_.controller;
+  c.SetViaPointTargets(targets_);
+  Rollout(c, setup_.q_start, Eigen::VectorXd(), setup_.rollout, &rollout_);
+  const Model& model = c.model();
+  const int T = rollout_.steps;
+  if (want_state_gradient) {
+    G_.resize(model.nq(), T + 1);
+    G_.setZero();
+  }
+  terms_.resize(setup_.state_terms.size() + setup_.trajectory_terms.size());
+  std::vector<double> values(terms_.size(), 0.0);
+  gcol_.resize(model.nq());
+  for (int t = 0; t <= T; ++t) {
+    ForwardKinematics(model, *data_, rollout_.q.col(t));
+    const State s{model, *data_, setup_.links, t, T, rollout_.dt};
+    for (std::size_t i = 0; i < setup_.state_terms.size(); ++i) {
+      const WeightedStateTerm& w = setup_.state_terms[i];
+      if (want_state_gradient) {
+        gcol_.setZero();
+        values[i] += w.weight * w.term->Evaluate(s, &gcol_);
+        G_.col(t) += w.weight * gcol_;
+      } else {
+        values[i] += w.weight * w.term->Evaluate(s, nullptr);
+      }
+    }
+  }
+  Eigen::MatrixXd Gt;
+  for (std::size_t i = 0; i < setup_.trajectory_terms.size(); ++i) {
+    const WeightedTrajectoryTerm& w = setup_.trajectory_terms[i];
+    const std::size_t slot = setup_.state_terms.size() + i;
+    if (want_state_gradient) {
+      Gt.setZero(model.nq(), T + 1);
+      values[slot] = w.weight * w.term->Evaluate(rollout_.q, rollout_.dt, &Gt);
+      G_ += w.weight * Gt;
+    } else {
+      values[slot] = w.weight * w.term->Evaluate(rollout_.q, rollout_.dt, nullptr);
+    }
+  }
+  double total = 0.0;
+  for (std::size_t i = 0; i < terms_.size(); ++i) {
+    const std::string& name = i < setup_.state_terms.size()
+                                  ? setup_.state_terms[i].term->name()
+                                  : setup_.trajectory_terms[i - setup_.state_terms.size()].term->name();
+    terms_[i] = {name, values[i]};
+    total += values[i];
+  }
+  return total;
+}
+
+double MovementProblem::DoEvaluate(const Eigen::VectorXd& theta, Eigen::VectorXd* grad) {
+  if (!grad) return Run(theta, false);
+  const int d = via_point_dim(), K = num_via_points();
+  if (setup_.gradient == GradientMode::kAdjoint) {
+    const double f = Run(theta, true);
+    setup_.adjoint(*setup_.controller, rollout_, G_, &dtargets_);
+    for (int k = 0; k < K; ++k)
+      for (int j = 0; j < d; ++j) (*grad)[k * d + j] = dtargets_(setup_.rows[j], k);
+    return f;
+  }
+  Eigen::VectorXd th = theta;
+  for (int i = 0; i < theta.size(); ++i) {
+    th[i] = theta[i] + setup_.fd_step;
+    const double fp = Run(th, false);
+    th[i] = theta[i] - setup_.fd_step;
+    const double fm = Run(th, false);
+    th[i] = theta[i];
+    (*grad)[i] = (fp - fm) / (2 * setup_.fd_step);
+  }
+  return Run(theta, false);
+}
+
+MovementEvaluation MovementProblem::EvaluateDetailed(const Eigen::VectorXd& theta) {
+  if (theta.size() != num_variables() || !theta.allFinite())
+    throw InputError("movement problem '" + setup_.name + "': bad via-point vector");
+  MovementEvaluation e;
+  e.total = Run(theta, false);
+  e.terms = terms_;
+  e.rollout = rollout_;
+  return e;
+}
+
+std::vector<std::pair<std::string, double>> MovementProblem::Breakdown(const Eigen::VectorXd& theta) {
+  const MovementEvaluation e = EvaluateDetailed(theta);
+  auto out = e.terms;
+  out.insert(out.begin(), {"total", e.total});
+  return out;
+}
+
+}  // namespace motif::opt

@@ -1,0 +1,114 @@
+#pragma once
+/// The movement optimisation problem: a sequential attractor primitive over K via-points,
+/// evaluated by a rollout of the whole-body controller, scored by weighted cost terms.
+///
+///   θ = (x_1 … x_K): the via-point targets of the optimised task rows (d rows of the
+///                    controller's stacked task vector), at fixed times t_1 … t_K;
+///   q_0 … q_T       = Rollout(controller with via-points θ, q_start);
+///   C(θ)            = Σ_terms w_i C_i(q_0 … q_T).
+///
+/// Variables are ordered via-point-major: θ[k·d + j] = component j of via-point k.
+/// The gradient ∂C/∂θ comes from the cost terms' state gradients G = ∂C/∂q_t pushed through
+/// the rollout. GradientMode::kAdjoint is the exact reverse pass (solver/rollout adjoint);
+/// kFiniteDifference is central differences over θ (2·K·d rollouts), a named, slower variant
+/// for checking and for backends that need it, never used silently.
+#include "model/kinematics.h"
+#include "solver/controller.h"
+#include "solver/optim/costs.h"
+#include "solver/optim/problem.h"
+#include "solver/rollout.h"
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace motif::opt {
+
+enum class GradientMode { kAdjoint, kFiniteDifference };
+const char* GradientModeName(GradientMode mode);
+
+/// The exact gradient hook: given the controller (after the rollout), the rollout (with its
+/// record) and G = ∂C/∂q_t (nq × (T+1)), writes ∂C/∂(resolved via-point targets) (m × K).
+/// Provided by the rollout adjoint; empty when not available.
+using RolloutAdjoint =
+    std::function<void(const Controller&, const RolloutResult&, const Eigen::MatrixXd& G, Eigen::MatrixXd* dC_dtargets)>;
+
+struct WeightedStateTerm {
+  double weight = 1.0;
+  std::shared_ptr<StateTerm> term;
+};
+struct WeightedTrajectoryTerm {
+  double weight = 1.0;
+  std::shared_ptr<TrajectoryTerm> term;
+};
+
+/// Everything a movement problem needs. The controller must already have its tasks and
+/// via-points set (SetTasks, SetViaPoints with the K via-points); `rows` are the stacked
+/// task rows that θ sets (the others keep the values set in the controller).
+struct MovementSetup {
+  std::string name = "movement";
+  std::shared_ptr<Controller> controller;
+  const LinkedObjects* links = nullptr;
+  Eigen::VectorXd q_start;
+  RolloutOptions rollout;
+  std::vector<int> rows;                  ///< d stacked task rows optimised
+  Eigen::MatrixXd initial;                ///< d × K: θ at the start (e.g. the primitive mean)
+  Eigen::MatrixXd lower, upper;           ///< d × K bounds
+  std::vector<WeightedStateTerm> state_terms;
+  std::vector<WeightedTrajectoryTerm> trajectory_terms;
+  GradientMode gradient = GradientMode::kAdjoint;
+  RolloutAdjoint adjoint;                 ///< required for kAdjoint
+  double fd_step = 1e-6;                  ///< central-difference step for kFiniteDifference
+};
+
+/// Per-term values and trajectory summaries at one θ.
+struct MovementEvaluation {
+  double total = 0.0;
+  std::vector<std::pair<std::string, double>> terms;  ///< weighted values, in setup order
+  RolloutResult rollout;
+};
+
+class MovementProblem final : public Problem {
+ public:
+  /// Checks the setup (sizes, bounds containing the start, weights ≥ 0, finite values) and
+  /// throws InputError naming what is wrong.
+  explicit MovementProblem(MovementSetup setup);
+
+  std::string name() const override { return setup_.name; }
+  int num_variables() const override { return static_cast<int>(setup_.rows.size()) * num_via_points(); }
+  Eigen::VectorXd lower_bounds() const override { return Flatten(setup_.lower); }
+  Eigen::VectorXd upper_bounds() const override { return Flatten(setup_.upper); }
+  std::vector<std::pair<std::string, double>> Breakdown(const Eigen::VectorXd& theta) override;
+
+  int num_via_points() const { return static_cast<int>(setup_.initial.cols()); }
+  int via_point_dim() const { return static_cast<int>(setup_.rows.size()); }
+  Eigen::VectorXd initial() const { return Flatten(setup_.initial); }
+  const MovementSetup& setup() const { return setup_; }
+  MovementSetup& mutable_setup() { return setup_; }
+
+  /// Full evaluation at θ (rollout kept) — for results and reports.
+  MovementEvaluation EvaluateDetailed(const Eigen::VectorXd& theta);
+  /// θ as d × K and back.
+  Eigen::MatrixXd Unflatten(const Eigen::VectorXd& theta) const;
+  static Eigen::VectorXd Flatten(const Eigen::MatrixXd& m);
+
+ protected:
+  double DoEvaluate(const Eigen::VectorXd& theta, Eigen::VectorXd* grad) override;
+
+ private:
+  // Sets θ into the controller, rolls out into rollout_, returns the weighted total and fills
+  // terms_ (and G_ when want_state_gradient).
+  double Run(const Eigen::VectorXd& theta, bool want_state_gradient);
+
+  MovementSetup setup_;
+  Eigen::MatrixXd targets_;   // m × K, the controller's full via-point targets
+  RolloutResult rollout_;
+  Eigen::MatrixXd G_;         // nq × (T+1)
+  Eigen::MatrixXd dtargets_;  // m × K
+  std::vector<std::pair<std::string, double>> terms_;
+  std::unique_ptr<Data> data_;
+  Eigen::VectorXd gcol_;
+};
+
+}  // namespace motif::opt

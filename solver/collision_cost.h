@@ -1,0 +1,53 @@
+#pragma once
+/// Collision proximity as a secondary cost for the IK null space (model/collision.h).
+///
+///     H = w Σ_k h(d_k),   h(d) = (1 − d/d_s)³ for d < d_s, else 0      (ProximityPenalty)
+///     ∂H/∂q = w Σ_k h′(d_k) n_kᵀ (J_T(p_b,k) − J_T(p_a,k))
+///
+/// summed over the shape pairs k of the selected body pairs, with the safety margin d_s.
+/// The cost is C² in the distances but the nearest points of a polytope pair can jump, so
+/// it offers no Hessian: keep it out of a rollout that is differentiated (DESIGN.md: put
+/// proximity in the optimiser's cost, and use this in the reactive controller).
+///
+/// Holds a CollisionData (per-query state); not thread-safe, one per controller. After a
+/// body-schema change, call UpdatePairs (pair indices change).
+#include "model/collision.h"
+#include "solver/secondary_cost.h"
+
+#include <vector>
+
+namespace motif {
+
+class CollisionCost final : public SecondaryCost {
+ public:
+  /// Keeps a copy of `cmodel`. margin d_s > 0 [m], weight w ≥ 0; pairs: indices into
+  /// cmodel.pairs(), empty for all. Throws InputError for bad values or indices.
+  CollisionCost(CollisionModel cmodel, double margin, double weight = 1.0, std::vector<int> pairs = {});
+  const char* name() const override { return "collision_proximity"; }
+
+  /// Re-selects pairs after a body-schema change: cmodel.UpdatePairs(model, q), then `pairs`
+  /// (indices into the new pair list; empty for all).
+  void UpdatePairs(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q, std::vector<int> pairs = {});
+
+  const CollisionModel& collision_model() const { return cmodel_; }
+  CollisionData& collision_data() { return cdata_; }
+  const std::vector<int>& pairs() const { return pairs_; }
+  double margin() const { return margin_; }
+  /// Smallest signed distance over the selected pairs at data's state (exact; allocation-free
+  /// for separated shapes).
+  double MinimumDistance(const Data& data);
+
+ protected:
+  double DoEvaluate(const Model& model, const Data& data, Eigen::Ref<Eigen::VectorXd> gradient) override;
+
+ private:
+  void SetPairs(std::vector<int> pairs);
+
+  CollisionModel cmodel_;
+  CollisionData cdata_;
+  std::vector<int> pairs_;
+  double margin_, weight_;
+  Eigen::VectorXd grad_;  // scratch
+};
+
+}  // namespace motif

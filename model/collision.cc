@@ -532,20 +532,45 @@ int CollisionModel::JointSeparation(const Model& model, int a, int b) const {
     throw InputError("joint separation: body index out of range");
   int lca = a;
   while (!model.IsAncestor(lca, b)) lca = model.body(lca).parent;
+  // Groups of coordinates along each side of the path; a body with shapes ends a group.
+  std::vector<std::vector<int>> groups;
   auto side = [&](int x) {
-    int groups = 0;
     bool in_group = false;
     while (x != lca) {
-      if (model.body(x).joint.moving() && !in_group) {
-        ++groups;
+      const Joint& j = model.body(x).joint;
+      if (j.moving()) {
+        if (!in_group) groups.emplace_back();
+        groups.back().push_back(j.q_index);
         in_group = true;
       }
       x = model.body(x).parent;
       if (x != lca && body_num_shapes_[x] > 0) in_group = false;
     }
-    return groups;
   };
-  return side(a) + side(b);
+  side(a);
+  side(b);
+  // Groups driven by a common coordinate (a mimic joint and its master, e.g. the two fingers
+  // of a parallel gripper) count once.
+  int count = 0;
+  std::vector<bool> merged(groups.size(), false);
+  for (std::size_t i = 0; i < groups.size(); ++i) {
+    if (merged[i]) continue;
+    ++count;
+    std::vector<int> coords = groups[i];
+    for (bool grew = true; grew;) {
+      grew = false;
+      for (std::size_t k = i + 1; k < groups.size(); ++k) {
+        if (merged[k]) continue;
+        const bool shares = std::any_of(groups[k].begin(), groups[k].end(), [&](int c) {
+          return std::find(coords.begin(), coords.end(), c) != coords.end();
+        });
+        if (!shares) continue;
+        merged[k] = grew = true;
+        coords.insert(coords.end(), groups[k].begin(), groups[k].end());
+      }
+    }
+  }
+  return count;
 }
 
 int CollisionModel::FindPair(int body_a, int body_b) const {

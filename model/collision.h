@@ -20,9 +20,10 @@
 ///                  its cups, a carried object and its hand),
 ///                - bodies at most `min_joint_separation` joint groups apart (see
 ///                  JointSeparation: consecutive moving joints joined only by bodies without
-///                  shapes, like a 3-DOF shoulder, count once; so with the default 1 a hand
-///                  is never paired with its fingers or its forearm, nor is an object carried
-///                  by that hand),
+///                  shapes, like a 3-DOF wrist, count once, and so do a mimic joint and its
+///                  master; so with the default 1 a hand is never paired with its fingers or
+///                  its forearm, the fingers of a gripper not with each other, and an object
+///                  carried by that hand with none of them),
 ///                - pairs closer than `reference_clearance` at the reference configuration
 ///                  (robot–robot) or at the configuration given to UpdatePairs (pairs with an
 ///                  attached object: e.g. the second hand of a bimanual grasp);
@@ -191,8 +192,9 @@ class CollisionModel {
   std::vector<int> SelectPairs(const Model& model, const PairFilter& filter) const;
 
   /// Number of joint groups between two bodies: moving joints on the tree path, where a run
-  /// of moving joints connected only through bodies without shapes counts as one. 0 means
-  /// rigidly connected.
+  /// of moving joints connected only through bodies without shapes counts as one, and groups
+  /// driven by a common coordinate (a mimic joint and its master: the two fingers of a
+  /// parallel gripper) count once. 0 means rigidly connected.
   int JointSeparation(const Model& model, int body_a, int body_b) const;
 
  private:

@@ -948,6 +948,10 @@ TEST(CollisionHumanoid, DefaultSceneGradientAndPairs) {
   // Adjacent links are not paired; the two hands, hand and table, hand and cups are.
   EXPECT_FALSE(HasPair(m, cm, "left_hand", "left_forearm"));
   EXPECT_FALSE(HasPair(m, cm, "left_hand", "left_finger_a"));
+  EXPECT_FALSE(HasPair(m, cm, "left_finger_a", "left_finger_b"));  // mimic: one joint group
+  EXPECT_EQ(cm.JointSeparation(m, m.BodyIndex("left_finger_a"), m.BodyIndex("left_finger_b")), 1);
+  EXPECT_EQ(cm.JointSeparation(m, m.BodyIndex("left_finger_a"), m.BodyIndex("left_forearm")), 2);
+  EXPECT_EQ(cm.JointSeparation(m, m.BodyIndex("left_hand"), m.BodyIndex("left_forearm")), 1);  // 3-DOF wrist
   EXPECT_TRUE(HasPair(m, cm, "left_hand", "right_hand"));
   EXPECT_TRUE(HasPair(m, cm, "left_hand", "table"));
   EXPECT_TRUE(HasPair(m, cm, "left_forearm", "cup_red"));

@@ -7,9 +7,13 @@
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/geometry/shape/sphere.h>
 #include <fcl/narrowphase/detail/convexity_based_algorithm/gjk_libccd.h>
+#include <fcl/narrowphase/contact_point.h>
+#include <fcl/narrowphase/detail/primitive_shape_algorithm/box_box.h>
 #include <fcl/narrowphase/detail/primitive_shape_algorithm/capsule_capsule.h>
 #include <fcl/narrowphase/detail/primitive_shape_algorithm/sphere_box.h>
 #include <fcl/narrowphase/detail/primitive_shape_algorithm/sphere_cylinder.h>
+
+#include <ccd/ccd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -62,11 +66,17 @@ struct CcdObject {
   ccd_center_fn center = nullptr;
 };
 
+// Reused output buffers of fcl's intersection tests.
+struct Scratch {
+  std::vector<fcl::ContactPoint<double>> contacts;
+};
+
 }  // namespace collision_internal
 
 using collision_internal::CcdHull;
 using collision_internal::CcdObject;
 using collision_internal::FclShape;
+using collision_internal::Scratch;
 using collision_internal::ShapeStore;
 
 namespace {
@@ -286,7 +296,85 @@ struct CollisionAccess {
     return o.object;
   }
 
-  // libccd signed distance of two shapes (GJK; EPA or MPR when penetrating).
+  // A penetration given as contact position, unit normal from A to B and depth.
+  static void SetContact(const Vec3& pos, const Vec3& n_AB, double depth, PairDistance& r) {
+    r.distance = -depth;
+    r.p_WA = pos + 0.5 * depth * n_AB;
+    r.p_WB = pos - 0.5 * depth * n_AB;
+    r.normal = n_AB;
+  }
+
+  // The contact of fcl's exact intersection tests (sphere–box, sphere–cylinder, box–box)
+  // with the largest depth; false if they report none (touching).
+  static bool DeepestContact(CollisionData& cd, bool flip, PairDistance& r) {
+    const auto& contacts = cd.scratch_->contacts;
+    if (contacts.empty()) return false;
+    const fcl::ContactPoint<double>* best = &contacts[0];
+    for (const auto& c : contacts)
+      if (c.penetration_depth > best->penetration_depth) best = &c;
+    const Vec3 n = best->normal.norm() > 1e-12 ? Vec3(best->normal.normalized()) : Vec3::UnitX();
+    SetContact(best->pos, flip ? Vec3(-n) : n, std::max(0.0, best->penetration_depth), r);
+    return true;
+  }
+
+  // libccd penetration depth (MPR, libccd's EPA or FCL's EPA) of two overlapping shapes.
+  static void Penetration(const CollisionModel& cm, const Data& data, CollisionData& cd, int sa, int sb,
+                          PairDistance& r) {
+    void* oa = Ccd(cm, data, cd, sa);
+    void* ob = Ccd(cm, data, cd, sb);
+    const CcdObject& ca = cd.ccd_[sa];
+    const CcdObject& cb = cd.ccd_[sb];
+    const CollisionOptions& opt = cm.options_;
+    const unsigned iters = static_cast<unsigned>(std::max(1, opt.gjk_max_iterations));
+    const Vec3 centres = cd.X_WG_[sb].translation() - cd.X_WG_[sa].translation();
+    if (opt.penetration == PenetrationMethod::kEpa) {
+      ccd_t ccd;
+      CCD_INIT(&ccd);
+      ccd.support1 = ca.support;
+      ccd.support2 = cb.support;
+      ccd.center1 = ca.center;
+      ccd.center2 = cb.center;
+      ccd.max_iterations = iters;
+      ccd.epa_tolerance = opt.epa_tolerance;
+      ccd_real_t depth = 0;
+      ccd_vec3_t dir, pos;
+      if (ccdGJKPenetration(oa, ob, &ccd, &depth, &dir, &pos) == 0 && std::isfinite(depth)) {
+        const Vec3 n(dir.v[0], dir.v[1], dir.v[2]);
+        if (n.allFinite() && n.norm() > 1e-12) {
+          SetContact(Vec3(pos.v[0], pos.v[1], pos.v[2]), n.normalized(), depth, r);
+          return;
+        }
+      }
+    } else if (opt.penetration == PenetrationMethod::kFclEpa) {
+      double d = 0.0;
+      Vec3 pa = Vec3::Zero(), pb = Vec3::Zero();
+      try {
+        fd::GJKSignedDistance<double>(oa, ca.support, ob, cb.support, iters, opt.epa_tolerance, &d, &pa, &pb);
+        if (std::isfinite(d) && d <= 0.0 && pa.allFinite() && pb.allFinite()) {
+          r.distance = d;
+          r.p_WA = pa;
+          r.p_WB = pb;
+          r.normal = NormalFrom(d, pa, pb, centres);
+          return;
+        }
+      } catch (const std::exception&) {
+        // EPA gave up on a degenerate polytope: MPR below
+      }
+    }
+    Vec3 pos, dir;
+    double depth = 0.0;
+    if (fd::GJKCollide<double>(oa, ca.support, ca.center, ob, cb.support, cb.center, iters, opt.gjk_tolerance, &pos,
+                               &depth, &dir) &&
+        dir.norm() > 1e-12) {
+      SetContact(pos, dir.normalized(), depth, r);
+    } else {  // GJK saw contact, MPR none: touching within the tolerances
+      r.distance = 0.0;
+      r.p_WA = r.p_WB = 0.5 * (cd.X_WG_[sa].translation() + cd.X_WG_[sb].translation());
+      r.normal = NormalFrom(0, r.p_WA, r.p_WB, centres);
+    }
+  }
+
+  // libccd GJK distance of two shapes; Penetration() when they overlap.
   static void Libccd(const CollisionModel& cm, const Data& data, CollisionData& cd, int sa, int sb, PairDistance& r) {
     void* oa = Ccd(cm, data, cd, sa);
     void* ob = Ccd(cm, data, cd, sb);
@@ -296,38 +384,14 @@ struct CollisionAccess {
     const unsigned iters = static_cast<unsigned>(std::max(1, opt.gjk_max_iterations));
     double d = 0.0;
     Vec3 pa = Vec3::Zero(), pb = Vec3::Zero();
-    // GJK first (its tolerance sets the accuracy of separated distances and nearest points);
-    // only penetrating pairs go on to EPA or MPR.
-    bool need_mpr = !fd::GJKDistance<double>(oa, ca.support, ob, cb.support, iters, opt.gjk_tolerance, &d, &pa, &pb);
-    if (need_mpr && opt.penetration == PenetrationMethod::kEpa) {
-      try {
-        fd::GJKSignedDistance<double>(oa, ca.support, ob, cb.support, iters, opt.epa_tolerance, &d, &pa, &pb);
-        need_mpr = !std::isfinite(d) || !pa.allFinite() || !pb.allFinite();
-      } catch (const std::exception&) {
-        need_mpr = true;  // EPA gave up on a degenerate polytope
-      }
-    }
-    const Vec3 centres = cd.X_WG_[sb].translation() - cd.X_WG_[sa].translation();
-    if (need_mpr) {
-      Vec3 pos, dir;
-      double depth = 0.0;
-      if (fd::GJKCollide<double>(oa, ca.support, ca.center, ob, cb.support, cb.center, iters, opt.gjk_tolerance, &pos,
-                                 &depth, &dir)) {
-        const Vec3 n = dir.norm() > 1e-12 ? Vec3(dir.normalized()) : NormalFrom(0, pos, pos, centres);
-        r.distance = -depth;
-        r.p_WA = pos + 0.5 * depth * n;
-        r.p_WB = pos - 0.5 * depth * n;
-        r.normal = n;
-      } else {  // GJK saw contact, MPR none: touching within the tolerances
-        r.distance = 0.0;
-        r.p_WA = r.p_WB = 0.5 * (cd.X_WG_[sa].translation() + cd.X_WG_[sb].translation());
-        r.normal = NormalFrom(0, pa, pa, centres);
-      }
+    if (!fd::GJKDistance<double>(oa, ca.support, ob, cb.support, iters, opt.gjk_tolerance, &d, &pa, &pb)) {
+      Penetration(cm, data, cd, sa, sb, r);
       return;
     }
     r.distance = d;
     r.p_WA = pa;
     r.p_WB = pb;
+    const Vec3 centres = cd.X_WG_[sb].translation() - cd.X_WG_[sa].translation();
     if ((pb - pa).norm() > 1e-12) {
       r.normal = NormalFrom(d, pa, pb, centres);
       return;
@@ -396,6 +460,50 @@ struct CollisionAccess {
         r.normal = NormalFrom(d, r.p_WA, r.p_WB, c);
         return;
       }
+      if (ko == Geometry::Kind::kBox || ko == Geometry::Kind::kCylinder) {
+        // Penetrating: fcl's exact sphere–box / sphere–cylinder contact (normal from the sphere).
+        auto& contacts = cd.scratch_->contacts;
+        contacts.clear();
+        if (ko == Geometry::Kind::kBox)
+          fd::sphereBoxIntersect<double>(*fs.sphere, Xs, *fo.box, Xo, &contacts);
+        else
+          fd::sphereCylinderIntersect<double>(*fs.sphere, Xs, *fo.cylinder, Xo, &contacts);
+        if (!DeepestContact(cd, !a_sphere, r)) {
+          r.distance = 0.0;
+          r.p_WA = r.p_WB = 0.5 * (Xa.translation() + Xb.translation());
+          r.normal = NormalFrom(0, r.p_WA, r.p_WB, c);
+        }
+        return;
+      }
+    }
+    if (ka == Geometry::Kind::kBox && kb == Geometry::Kind::kBox) {
+      // GJK when separated (exact for polytopes); fcl's box–box SAT contact when penetrating.
+      void* oa = Ccd(cm, data, cd, sa);
+      void* ob = Ccd(cm, data, cd, sb);
+      double d = 0.0;
+      Vec3 pa, pb;
+      const unsigned iters = static_cast<unsigned>(std::max(1, cm.options_.gjk_max_iterations));
+      if (fd::GJKDistance<double>(oa, cd.ccd_[sa].support, ob, cd.ccd_[sb].support, iters, cm.options_.gjk_tolerance, &d,
+                                  &pa, &pb) &&
+          (pb - pa).norm() > 1e-12) {
+        r.distance = d;
+        r.p_WA = pa;
+        r.p_WB = pb;
+        r.normal = NormalFrom(d, pa, pb, c);
+        return;
+      }
+      auto& contacts = cd.scratch_->contacts;
+      contacts.clear();
+      Vec3 normal;
+      double depth = 0.0;
+      int code = 0;
+      fd::boxBox2<double>(fa.box->side, Xa, fb.box->side, Xb, normal, &depth, &code, 4, contacts);
+      if (!DeepestContact(cd, false, r)) {
+        r.distance = 0.0;
+        r.p_WA = r.p_WB = 0.5 * (pa + pb);
+        r.normal = NormalFrom(0, pa, pb, c);
+      }
+      return;
     }
     Libccd(cm, data, cd, sa, sb, r);
   }
@@ -736,7 +844,9 @@ CollisionData::CollisionData(const CollisionModel& cm)
       ccd_(new CcdObject[cm.shapes().size()]),
       X_WG_(cm.shapes().size(), Iso3::Identity()),
       stamp_(cm.shapes().size(), 0),
-      ccd_stamp_(cm.shapes().size(), 0) {
+      ccd_stamp_(cm.shapes().size(), 0),
+      scratch_(std::make_unique<collision_internal::Scratch>()) {
+  scratch_->contacts.reserve(16);  // box–box gives at most 4, sphere pairs 1
   for (std::size_t s = 0; s < cm.shapes().size(); ++s) InitCcd(cm.shapes()[s], store_->shapes[s], ccd_[s]);
 }
 

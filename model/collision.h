@@ -36,20 +36,25 @@
 /// of A deepest inside B and p_b that of B deepest inside A). The unit normal
 /// n = (p_b − p_a)/d points from A towards B in both cases, so ∂d/∂q = nᵀ (J_T(p_b) − J_T(p_a))
 /// with the translational point Jacobians of the two bodies at the nearest points (exact
-/// wherever the nearest points are unique). Algorithms (all FCL 0.7):
-///   sphere/capsule vs sphere/capsule  fcl capsuleCapsuleDistance (a sphere is a capsule of
+/// wherever the nearest points are unique). Algorithms (all FCL 0.7 / its libccd):
+///   sphere/capsule vs sphere/capsule  capsuleCapsuleDistance (a sphere is a capsule of
 ///                                     length 0): exact, signed, also when penetrating;
-///   sphere vs box, sphere vs cylinder fcl sphereBoxDistance / sphereCylinderDistance when
-///                                     separated, as below when penetrating;
-///   any other pair (box, cylinder, mesh hull)  libccd GJK (fcl::detail::GJKDistance, the
-///                                     routine fcl::distance runs with GST_LIBCCD) on libccd
-///                                     objects kept in CollisionData; when penetrating, MPR
-///                                     or FCL's EPA (PenetrationMethod).
-/// Penetration depths of libccd pairs come from MPR by default (see PenetrationMethod).
+///   sphere vs box / cylinder          sphereBoxDistance / sphereCylinderDistance when
+///                                     separated, sphereBoxIntersect / sphereCylinderIntersect
+///                                     (exact depth) when penetrating;
+///   box vs box                        GJK when separated, boxBox2 (separating axes, exact
+///                                     depth) when penetrating;
+///   any other pair (cylinder, capsule or mesh hull vs box, cylinder or hull)
+///                                     libccd GJK (fcl::detail::GJKDistance, the routine
+///                                     fcl::distance runs with GST_LIBCCD) when separated;
+///                                     EPA or MPR when penetrating (PenetrationMethod).
+/// GJK runs on libccd objects kept in CollisionData (fcl::distance would allocate two per
+/// query). At exact touching (d = 0) the normal comes from MPR or the shape centres.
 /// The distance of a body pair is the minimum over its shape pairs.
 ///
-/// Allocation: queries do not allocate (with the default MPR also not for penetrating pairs;
-/// FCL's EPA allocates). The first query after UpdatePairs may grow CollisionData's buffers.
+/// Allocation: no operator new per query; the first query after UpdatePairs may grow
+/// CollisionData's buffers. libccd's EPA (kEpa, penetrating pairs of the last kind only)
+/// mallocs its polytope; MPR does not allocate.
 ///
 /// Meshes: binary and ASCII STL (scaled by Geometry::size) are represented by the convex
 /// hull of their vertices (a conservative stand-in for the mesh: distances are never
@@ -72,22 +77,25 @@ namespace motif {
 namespace collision_internal {
 struct ShapeStore;   // FCL shapes and mesh vertices (collision.cc)
 struct CcdObject;    // per-query libccd object of one shape (collision.cc)
+struct Scratch;      // reused output buffers of fcl's intersection tests (collision.cc)
 }  // namespace collision_internal
 
-/// How the depth of a penetrating pair is found when it goes through libccd (every pair except
-/// sphere/capsule vs sphere/capsule, whose signed distance is exact).
+/// How the depth of a penetrating pair is found when no exact method applies: that is, for
+/// every pair but sphere/capsule vs sphere/capsule, sphere vs box/cylinder and box vs box.
 enum class PenetrationMethod {
-  /// libccd's Minkowski portal refinement (ccdMPRPenetration): robust, allocation-free; the
-  /// depth is measured along the portal direction found from the shape centres, which equals
-  /// the minimal depth in symmetric cases (sphere–sphere, face contacts) and is close to it
-  /// otherwise. Default.
-  kMpr,
-  /// FCL's EPA — the computation fcl::distance does with GST_LIBCCD and enable_signed_distance
-  /// (minimal translation depth). Warning: Debian's libfcl 0.7 is built with assertions, and
-  /// its EPA asserts (aborting the process) on some near-degenerate polytopes, more often the
-  /// smaller epa_tolerance is (FCL issue #322). It also allocates. A thrown FCL error falls
-  /// back to MPR; an assertion cannot be caught.
+  /// libccd's own EPA (ccdGJKPenetration): minimal translation depth up to epa_tolerance;
+  /// allocates its polytope with malloc. Falls back to MPR if it fails. Default.
   kEpa,
+  /// libccd's Minkowski portal refinement (ccdMPRPenetration): allocation-free, but the depth
+  /// is measured along a direction found from the shape centres: right for spheres and for
+  /// face contacts near the centre line, far from minimal for a thin slab (a hand sunk into
+  /// a table top is pushed out sideways).
+  kMpr,
+  /// FCL's EPA — what fcl::distance computes with GST_LIBCCD and enable_signed_distance.
+  /// Warning: Debian's libfcl 0.7 is built with assertions, and its EPA asserts (aborting the
+  /// process) on some near-degenerate polytopes, the more often the smaller epa_tolerance is
+  /// (FCL issue #322). An assertion cannot be caught; a thrown FCL error falls back to MPR.
+  kFclEpa,
 };
 
 struct CollisionOptions {
@@ -110,8 +118,8 @@ struct CollisionOptions {
   /// and normals: 1e-9 leaves gradient errors of ~1e-4 relative for cylinder pairs, 1e-12 ~5e-6.
   double gjk_tolerance = 1e-12;
   int gjk_max_iterations = 1000;
-  PenetrationMethod penetration = PenetrationMethod::kMpr;
-  double epa_tolerance = 1e-6;  ///< kEpa only: stop when the depth bounds are this close [m]
+  PenetrationMethod penetration = PenetrationMethod::kEpa;
+  double epa_tolerance = 1e-6;  ///< EPA: stop when the depth bounds are this close [m]
 };
 
 enum class PairKind { kSelf, kEnvironment };
@@ -245,6 +253,7 @@ class CollisionData {
   std::vector<Iso3> X_WG_;
   std::vector<unsigned> stamp_, ccd_stamp_;  // shape pose / libccd pose valid for this query
   unsigned current_stamp_ = 0;
+  std::unique_ptr<collision_internal::Scratch> scratch_;
 };
 
 /// Distances of the given pairs (indices into cmodel.pairs(); all pairs in the overloads

@@ -227,50 +227,59 @@ TEST(CollisionSignedDistance, SphereSpherePenetrationDepth) {
   (void)c2;
 }
 
-TEST(CollisionSignedDistance, BoxSphereBoxBoxCapsulesMprAndEpa) {
-  for (const PenetrationMethod method : {PenetrationMethod::kMpr, PenetrationMethod::kEpa}) {
-    SCOPED_TRACE(method == PenetrationMethod::kMpr ? "MPR" : "EPA");
-    CollisionOptions o;
-    o.penetration = method;
-    // Sphere centre 0.1 outside the face x = 0.5, radius 0.2: depth 0.1. EPA finds the deepest
-    // points; MPR the depth and normal, and points displaced along the normal (the contact
-    // position it interpolates is not the midpoint of the deepest points).
-    if (method == PenetrationMethod::kEpa) {
-      ExpectPair(Box(1, 1, 1), Iso3::Identity(), Sphere(0.2), At(0.6, 0.1, 0), -0.1, Vec3(0.5, 0.1, 0),
-                 Vec3(0.4, 0.1, 0), 2e-4, o);
-    } else {
-      const PairDistance m = Measure(Box(1, 1, 1), Iso3::Identity(), Sphere(0.2), At(0.6, 0.1, 0), o);
-      EXPECT_NEAR(m.distance, -0.1, 1e-6);
-      EXPECT_LT((m.normal - Vec3::UnitX()).norm(), 1e-6);
-      EXPECT_LT((m.p_WA - m.p_WB - Vec3(0.1, 0, 0)).norm(), 1e-6);
-      EXPECT_LT((m.p_WA - Vec3(0.5, 0.1, 0)).cross(Vec3::UnitX()).norm(), 1e-6);  // on the line x
-      EXPECT_LT(std::abs(m.p_WA.x() - 0.5), 0.05);
-    }
-    // Box–box overlap along x by 0.1 (points not unique across the face: check x and depth).
-    const PairDistance r = Measure(Box(1, 1, 1), Iso3::Identity(), Box(1, 1, 1), At(0.9, 0.2, 0.1), o);
-    EXPECT_NEAR(r.distance, -0.1, 1e-6);
-    EXPECT_NEAR(r.p_WA.x(), 0.5, 1e-6);
-    EXPECT_NEAR(r.p_WB.x(), 0.4, 1e-6);
-    EXPECT_LT((r.normal - Vec3::UnitX()).norm(), 1e-6);
-    // Separated pairs do not depend on the method.
-    EXPECT_NEAR(Measure(Box(1, 1, 1), Iso3::Identity(), Cylinder(0.1, 0.2), At(0.8, 0.0, 0), o).distance, 0.2, 1e-9);
-  }
+TEST(CollisionSignedDistance, ExactDepthsSphereBoxBoxBoxCapsules) {
+  // Sphere centre 0.1 outside the face x = 0.5, radius 0.2: depth 0.1; deepest points.
+  ExpectPair(Box(1, 1, 1), Iso3::Identity(), Sphere(0.2), At(0.6, 0.1, 0), -0.1, Vec3(0.5, 0.1, 0), Vec3(0.4, 0.1, 0),
+             1e-12);
+  // Sphere centre inside the box, 0.15 from the face y = 0.5.
+  ExpectPair(Box(1, 1, 1), Iso3::Identity(), Sphere(0.05), At(0.1, 0.35, 0.0), -0.2, Vec3(0.1, 0.5, 0),
+             Vec3(0.1, 0.3, 0), 1e-12);
+  // Sphere in the side of a cylinder (radius 0.2): depth 0.05.
+  ExpectPair(Cylinder(0.2, 0.5), Iso3::Identity(), Sphere(0.1), At(0.25, 0, 0.1), -0.05, Vec3(0.2, 0, 0.1),
+             Vec3(0.15, 0, 0.1), 1e-12);
+  // Box–box overlap along x by 0.1 (points not unique across the face: check x and depth).
+  const PairDistance r = Measure(Box(1, 1, 1), Iso3::Identity(), Box(1, 1, 1), At(0.9, 0.2, 0.1));
+  EXPECT_NEAR(r.distance, -0.1, 1e-12);
+  EXPECT_NEAR(r.p_WA.x(), 0.5, 1e-12);
+  EXPECT_NEAR(r.p_WB.x(), 0.4, 1e-12);
+  EXPECT_LT((r.normal - Vec3::UnitX()).norm(), 1e-12);
+  // A small box sunk into a thin slab is pushed out through the near face (minimal depth).
+  const PairDistance s = Measure(Box(0.6, 1.0, 0.04), Iso3::Identity(), Box(0.04, 0.09, 0.07), At(0.1, 0.4, 0.0));
+  EXPECT_NEAR(s.distance, -(0.02 + 0.035), 1e-12);
+  EXPECT_NEAR(std::abs(s.normal.z()), 1.0, 1e-12);
   // Crossed capsules (exact, signed): centre lines 0.05 apart, radii 0.04 + 0.03.
   ExpectPair(Capsule(0.04, 0.4), Iso3::Identity(), Capsule(0.03, 0.4), Rot(kPi / 2, Vec3::UnitX(), Vec3(0.05, 0, 0)),
              0.05 - 0.07, Vec3(0.04, 0, 0), Vec3(0.02, 0, 0), 1e-12);
 }
 
-TEST(CollisionSignedDistance, PenetratingCylinderAndBoxDepthIsContinuous) {
-  // A cylinder sinking into a box: the signed distance goes smoothly through 0 (exact
-  // touching, where the normal falls back to the centre direction, is skipped).
-  double last = 1.0;
-  for (double z = 0.2505; z > 0.05; z -= 0.01) {
-    const PairDistance r = Measure(Box(1, 1, 0.2), Iso3::Identity(), Cylinder(0.05, 0.2), At(0.1, 0.05, z));
-    EXPECT_NEAR(r.distance, z - 0.2, 1e-6) << z;
-    EXPECT_LT(r.distance, last);
-    EXPECT_LT((r.normal - Vec3::UnitZ()).norm(), 1e-6) << z;
-    last = r.distance;
+TEST(CollisionSignedDistance, PenetrationMethodsOnCylinderBox) {
+  // A cylinder sinking into a box through its top face: the signed distance goes smoothly
+  // through 0 with every method (exact touching, where the normal falls back, is skipped).
+  for (const PenetrationMethod method : {PenetrationMethod::kEpa, PenetrationMethod::kMpr, PenetrationMethod::kFclEpa}) {
+    SCOPED_TRACE(static_cast<int>(method));
+    CollisionOptions o;
+    o.penetration = method;
+    double last = 1.0;
+    for (double z = 0.2505; z > 0.05; z -= 0.01) {
+      const PairDistance r = Measure(Box(1, 1, 0.2), Iso3::Identity(), Cylinder(0.05, 0.2), At(0.1, 0.05, z), o);
+      EXPECT_NEAR(r.distance, z - 0.2, 2e-6) << z;
+      EXPECT_LT(r.distance, last);
+      EXPECT_LT((r.normal - Vec3::UnitZ()).norm(), 1e-5) << z;
+      if (r.distance < 0) {
+        EXPECT_NEAR((r.p_WA - r.p_WB).dot(Vec3::UnitZ()), -r.distance, 2e-6);
+      }
+      last = r.distance;
+    }
   }
+  // libccd's EPA finds the minimal depth of a cylinder lying in a thin slab (through the
+  // near face), MPR does not (the centre line points along the slab).
+  const Iso3 lying = Rot(kPi / 2, Vec3::UnitY(), Vec3(0.05, 0.4, 0.01));
+  const PairDistance e = Measure(Box(0.6, 1.0, 0.04), Iso3::Identity(), Cylinder(0.03, 0.3), lying);
+  EXPECT_NEAR(e.distance, -(0.02 + 0.03 - 0.01), 1e-5);
+  EXPECT_NEAR(e.normal.z(), 1.0, 1e-4);
+  CollisionOptions mpr;
+  mpr.penetration = PenetrationMethod::kMpr;
+  EXPECT_LT(Measure(Box(0.6, 1.0, 0.04), Iso3::Identity(), Cylinder(0.03, 0.3), lying, mpr).distance, -0.1);
 }
 
 TEST(CollisionDistance, CutoffGivesLowerBound) {
@@ -910,7 +919,7 @@ TEST(CollisionQueries, MinimumDistanceAndClosestPairs) {
   }
 }
 
-TEST(CollisionAllocation, NoneForSeparatedQueries) {
+TEST(CollisionAllocation, NoneOnTestRobot) {
   const Model m = TestRobot();
   const CollisionModel cm(m);
   Data data(m);
@@ -921,7 +930,7 @@ TEST(CollisionAllocation, NoneForSeparatedQueries) {
   for (int trial = 0; trial < 30; ++trial) {
     ForwardKinematics(m, data, RandomConfiguration(m, rng));
     ++measured;
-    penetrating += MinimumDistance(cm, data, cd) < 0.0;  // MPR does not allocate either
+    penetrating += MinimumDistance(cm, data, cd) < 0.0;
     g_allocations = 0;
     g_counting = true;
     ComputeDistances(cm, data, cd);

@@ -7,7 +7,8 @@
 
 namespace motif::learning {
 
-DtwResult Dtw(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, double band, const Eigen::VectorXd& weights) {
+DtwResult Dtw(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, double band, const Eigen::VectorXd& weights,
+              double step_penalty) {
   const int ta = static_cast<int>(a.rows()), tb = static_cast<int>(b.rows());
   const int d = static_cast<int>(a.cols());
   if (ta < 1 || tb < 1 || b.cols() != d || (weights.size() != 0 && weights.size() != d))
@@ -42,7 +43,7 @@ DtwResult Dtw(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, double band, c
         c += w[k] * e * e;
       }
       double best = 0.0;
-      if (i > 0 || j > 0) best = std::min({at(i - 1, j), at(i, j - 1), at(i - 1, j - 1)});
+      if (i > 0 || j > 0) best = std::min({at(i - 1, j) + step_penalty, at(i, j - 1) + step_penalty, at(i - 1, j - 1)});
       D[offset[i] + j - lo[i]] = c + best;
     }
   }
@@ -52,7 +53,7 @@ DtwResult Dtw(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, double band, c
   int i = ta - 1, j = tb - 1;
   result.path.emplace_back(i, j);
   while (i > 0 || j > 0) {
-    const double diag = at(i - 1, j - 1), up = at(i - 1, j), left = at(i, j - 1);
+    const double diag = at(i - 1, j - 1), up = at(i - 1, j) + step_penalty, left = at(i, j - 1) + step_penalty;
     if (diag <= up && diag <= left) {
       --i;
       --j;
@@ -116,7 +117,7 @@ Alignment AlignSeries(const std::vector<Eigen::MatrixXd>& series, const AlignOpt
   // Medoid: least total DTW cost to all others.
   Eigen::MatrixXd cost = Eigen::MatrixXd::Zero(m, m);
   for (int a = 0; a < m; ++a)
-    for (int b = a + 1; b < m; ++b) cost(a, b) = cost(b, a) = Dtw(series[a], series[b], options.band, weights).cost;
+    for (int b = a + 1; b < m; ++b) cost(a, b) = cost(b, a) = Dtw(series[a], series[b], options.band, weights, options.step_penalty).cost;
   Eigen::VectorXd total = cost.rowwise().sum();
   total.minCoeff(&out.medoid);
   out.reference = series[out.medoid];
@@ -127,7 +128,7 @@ Alignment AlignSeries(const std::vector<Eigen::MatrixXd>& series, const AlignOpt
   out.aligned.resize(m);
   for (int round = 0;; ++round) {
     for (int k = 0; k < m; ++k) {
-      paths[k] = Dtw(series[k], out.reference, options.band, weights);
+      paths[k] = Dtw(series[k], out.reference, options.band, weights, options.step_penalty);
       Warp(series[k], paths[k], length, out.aligned[k], phases[k]);
     }
     if (round >= options.average_iterations) break;
@@ -149,13 +150,20 @@ Alignment AlignSeries(const std::vector<Eigen::MatrixXd>& series, const AlignOpt
 
 std::vector<Eigen::MatrixXd> Resample(const Alignment& alignment, int steps) {
   if (steps < 2) throw std::invalid_argument("Resample: need at least 2 steps");
+  std::vector<double> phases(steps);
+  for (int k = 0; k < steps; ++k) phases[k] = static_cast<double>(k) / (steps - 1);
+  return Resample(alignment, phases);
+}
+
+std::vector<Eigen::MatrixXd> Resample(const Alignment& alignment, const std::vector<double>& phases) {
+  const int steps = static_cast<int>(phases.size());
   const Eigen::VectorXd& phase = alignment.phase;
   const int length = static_cast<int>(phase.size());
   // For each step: the reference sample interval [j, j+1] and the fraction in it.
   std::vector<int> index(steps);
   std::vector<double> frac(steps);
   for (int k = 0; k < steps; ++k) {
-    const double s = static_cast<double>(k) / (steps - 1);
+    const double s = phases[k];
     const int j = static_cast<int>(std::upper_bound(phase.data(), phase.data() + length, s) - phase.data()) - 1;
     if (j >= length - 1) {
       index[k] = length - 2;

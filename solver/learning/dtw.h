@@ -7,7 +7,9 @@
 ///
 ///     C = Σ_k ‖W (a_{i_k} − b_{j_k})‖²        (W = diag(weights), 1 if none are given)
 ///
-/// by the recursion D(i,j) = c(i,j) + min(D(i−1,j), D(i,j−1), D(i−1,j−1)). The Sakoe–Chiba
+/// by the recursion D(i,j) = c(i,j) + min(D(i−1,j) + λ, D(i,j−1) + λ, D(i−1,j−1)), where the
+/// step penalty λ ≥ 0 (0: classic DTW) adds λ to C per non-diagonal step, so that the path
+/// leaves the diagonal only where that buys more than λ of distance. The Sakoe–Chiba
 /// band keeps the path near the diagonal of the (Ta, Tb) rectangle: cell (i, j) is allowed
 /// only if |j − i·(Tb−1)/(Ta−1)| ≤ w with w = max(band·max(Ta, Tb), (Tb−1)/(Ta−1) + 1)
 /// samples (the second term keeps the band connected). Cost O(Ta·w·d), memory O(Ta·w).
@@ -37,11 +39,12 @@ struct DtwResult {
 /// length, ≥ 0). `weights` (size d) scales the dimensions; empty means all 1.
 /// Precondition: Ta, Tb ≥ 1 and equal column counts (checked, std::invalid_argument).
 DtwResult Dtw(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, double band = 0.1,
-              const Eigen::VectorXd& weights = Eigen::VectorXd());
+              const Eigen::VectorXd& weights = Eigen::VectorXd(), double step_penalty = 0.0);
 
 struct AlignOptions {
   double band = 0.1;           ///< Sakoe–Chiba band, fraction of the longer series
   int average_iterations = 2;  ///< DTW barycentre averaging rounds after the medoid (0: medoid only)
+  double step_penalty = 0.0;   ///< added to C for every (1,0) or (0,1) step (see Dtw)
   /// Per-dimension weights of the DTW distance; empty: 1 / (standard deviation of that
   /// dimension over all samples of all series), so that metres and radians compare.
   Eigen::VectorXd weights;
@@ -62,6 +65,8 @@ Alignment AlignSeries(const std::vector<Eigen::MatrixXd>& series, const AlignOpt
 /// The aligned series at N ≥ 2 phases s_k = k/(N−1): each N×d, linear interpolation over the
 /// alignment's phase (where reference samples share a phase, the last of them is used).
 std::vector<Eigen::MatrixXd> Resample(const Alignment& alignment, int steps);
+/// Same at given phases (each in [0, 1]): each result is phases.size()×d.
+std::vector<Eigen::MatrixXd> Resample(const Alignment& alignment, const std::vector<double>& phases);
 
 /// Linear interpolation of a series x (T×d) given at strictly increasing times t (size T) at
 /// time `query` (clamped into [t.front(), t.back()]).

@@ -42,10 +42,14 @@ struct Gmm {
 struct GmmOptions {
   int max_iterations = 300;
   /// Stop when the objective F grows by less than tolerance · n between iterations.
-  double tolerance = 1e-7;
+  double tolerance = 1e-6;
   double regularization = 1e-3;  ///< Ψ scale (see above), ≥ 0
   std::uint32_t seed = 1;        ///< seed of the k-means++ start
   int kmeans_iterations = 20;
+  /// Per-dimension factors applied to the standardised data for the k-means++ start only
+  /// (size D; empty: all 1). A larger factor on a dimension spreads the initial components
+  /// more evenly along it.
+  Eigen::VectorXd kmeans_scale;
 };
 
 struct GmmFit {
@@ -62,15 +66,18 @@ struct GmmFit {
 GmmFit FitGmm(const Eigen::MatrixXd& data, int components, const GmmOptions& options = {});
 
 struct GmmSelection {
-  GmmFit best;              ///< fit with the smallest BIC
+  GmmFit best;              ///< full fit (options.max_iterations) at the K of smallest BIC
   std::vector<int> tried;   ///< component counts tried, in order
-  std::vector<double> bic;  ///< their BIC
+  std::vector<double> bic;  ///< their BIC (from the search fits)
 };
 
-/// Fits K = min_components … max_components (capped at n) and keeps the smallest BIC. Stops
-/// early once the BIC has not improved for `patience` consecutive K.
+/// Chooses K in [min_components, max_components] (capped at n) by BIC. Every candidate is fitted
+/// with at most `search_iterations` EM iterations (enough to rank them; EM's late iterations
+/// change the BIC little), visiting a geometric ladder of K (ratio ≈ 1.5, both ends included)
+/// and then bisecting the gaps next to the best K until its neighbours are tried; the winner
+/// is refitted with options.max_iterations. About 2·log₁.₅(max/min) fits instead of max − min.
 GmmSelection SelectGmm(const Eigen::MatrixXd& data, int min_components, int max_components,
-                       const GmmOptions& options = {}, int patience = 3);
+                       const GmmOptions& options = {}, int search_iterations = 40);
 
 /// log p(x) of each row of `data` (n×D) → size n.
 Eigen::VectorXd LogDensity(const Gmm& gmm, const Eigen::MatrixXd& data);

@@ -4,6 +4,7 @@
 #include "solver/learning/gmr.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace motif::learning {
 namespace {
@@ -27,6 +28,26 @@ Eigen::MatrixXd Uniform(const TaskTrajectory& tr, int samples) {
 }
 
 }  // namespace
+
+Eigen::VectorXd GroupWeights(const std::vector<Eigen::MatrixXd>& series, const TaskSpace& space) {
+  const int d = space.dim();
+  Eigen::VectorXd w = Eigen::VectorXd::Ones(d);
+  auto pooled = [&](int first, int count) {
+    double sq = 0.0, n = 0.0;
+    Eigen::VectorXd mean = Eigen::VectorXd::Zero(count);
+    for (const Eigen::MatrixXd& s : series) {
+      mean += s.middleCols(first, count).colwise().sum().transpose();
+      n += static_cast<double>(s.rows());
+    }
+    mean /= n;
+    for (const Eigen::MatrixXd& s : series) sq += (s.middleCols(first, count).rowwise() - mean.transpose()).squaredNorm();
+    const double sd = std::sqrt(sq / (n * count));
+    w.segment(first, count).setConstant(sd > 1e-12 ? 1.0 / sd : 1.0);
+  };
+  pooled(0, 3);
+  if (space.polar) pooled(3, 2);
+  return w;
+}
 
 std::vector<Demonstration> PrepareDemonstrations(const DemonstrationSet& set, const TaskSpace& space,
                                                  const LearnOptions& options, bool* segmented) {
@@ -75,7 +96,9 @@ LearnResult LearnFromTrajectories(std::vector<TaskTrajectory> projected, const T
     series.push_back(Uniform(tr, std::min(tr.size(), options.max_samples)));
     duration += tr.duration();
   }
-  const Alignment alignment = AlignSeries(series, options.align);
+  AlignOptions align = options.align;
+  if (align.weights.size() == 0) align.weights = GroupWeights(series, space);
+  const Alignment alignment = AlignSeries(series, align);
   result.medoid = alignment.medoid;
   result.aligned = Resample(alignment, options.steps);
 
@@ -94,13 +117,18 @@ LearnResult LearnFromTrajectories(std::vector<TaskTrajectory> projected, const T
       data(j * n + k, 0) = p.time[k];
       data.block(j * n + k, 1, 1, d) = result.aligned[j].row(k);
     }
+  GmmOptions gmm_options = options.gmm;
+  if (gmm_options.kmeans_scale.size() == 0) {
+    gmm_options.kmeans_scale = Eigen::VectorXd::Ones(d + 1);
+    gmm_options.kmeans_scale[0] = options.kmeans_time_scale;
+  }
   if (options.components > 0) {
-    if (options.components > m * n)
+    if (options.components > data.rows())
       throw InputError("--components: " + std::to_string(options.components) + " is more than the " +
-                       std::to_string(m * n) + " data points");
-    p.gmm = FitGmm(data, options.components, options.gmm).gmm;
+                       std::to_string(data.rows()) + " data points");
+    p.gmm = FitGmm(data, options.components, gmm_options).gmm;
   } else {
-    GmmSelection sel = SelectGmm(data, 1, options.max_components, options.gmm);
+    GmmSelection sel = SelectGmm(data, 1, options.max_components, gmm_options);
     p.gmm = std::move(sel.best.gmm);
     p.bic_components = sel.tried;
     p.bic_values = sel.bic;

@@ -134,12 +134,25 @@ Tutor::Tutor(TutorSetup setup, TutorOptions options) : setup_(std::move(setup)),
   if (!(o.rate > 0.0)) throw InputError("tutor: sample rate must be > 0");
   if (!(o.duration > 0.0)) throw InputError("tutor: duration must be > 0");
   if (!(o.warp >= 0.0 && o.warp < 1.0)) throw InputError("tutor: warp must be in [0, 1)");
-  for (double v : {o.duration_spread, o.start_sigma, o.goal_sigma, o.via_sigma, o.lift_sigma, o.yaw_sigma, o.tip_sigma,
+  for (double v : {o.duration_spread, o.start_sigma, o.goal_sigma, o.via_sigma, o.via_along, o.lift_sigma, o.yaw_sigma, o.tip_sigma,
                    o.tip_direction_sigma, o.tip_via_sigma, o.noise, o.rotation_noise, o.rest, o.gap})
     if (!(v >= 0.0)) throw InputError("tutor: spreads, noise, rest and gap must be ≥ 0");
   lift_ = o.lift >= 0.0 ? o.lift : (o.task == TutorTask::kStack ? 0.10 : 0.06);
   const Eigen::Matrix3d R_21 = setup_.X_W2.linear().transpose() * setup_.X_W1.linear();
   yaw0_ = std::atan2(R_21(1, 0), R_21(0, 0));
+}
+
+Eigen::Vector2d Tutor::CarryDirection() const {
+  const Eigen::Vector3d x0 = setup_.X_W2.inverse() * setup_.X_W1.translation();
+  const Eigen::Vector2d c = (setup_.goal - x0).head<2>();
+  return c.norm() > 1e-9 ? Eigen::Vector2d(c.normalized()) : Eigen::Vector2d::UnitX();
+}
+
+Eigen::Matrix2d Tutor::ViaCovariance() const {
+  const Eigen::Vector2d c = CarryDirection();
+  const Eigen::Vector2d side(-c.y(), c.x());
+  const double s2 = options_.via_sigma * options_.via_sigma;
+  return s2 * (side * side.transpose() + options_.via_along * options_.via_along * c * c.transpose());
 }
 
 TaskSpace Tutor::task_space() const {
@@ -202,8 +215,9 @@ Eigen::MatrixXd Tutor::TrueCovariance(double s) const {
   Eigen::Vector3d shape0(1.0 - h, 1.0 - h, 1.0 - v);
   C.topLeftCorner<3, 3>() += shape0.asDiagonal() * C0 * shape0.asDiagonal();
   for (int c = 0; c < 2; ++c) {
-    C(c, c) += h * h * o.goal_sigma * o.goal_sigma + e * e * o.via_sigma * o.via_sigma;
+    C(c, c) += h * h * o.goal_sigma * o.goal_sigma;
   }
+  C.topLeftCorner<2, 2>() += e * e * ViaCovariance();
   C(2, 2) += l * l * o.lift_sigma * o.lift_sigma;
   const Eigen::VectorXd mean = TrueMean(s);
   const double lever = mean.head<3>().squaredNorm();
@@ -253,7 +267,11 @@ DemonstrationSet Tutor::Generate(std::vector<std::vector<double>>* phase) const 
     Draw d;
     d.start = R_W2.transpose() * (eps1 - eps2);
     d.goal = Eigen::Vector2d(gauss(o.goal_sigma), gauss(o.goal_sigma));
-    d.via = Eigen::Vector2d(gauss(o.via_sigma), gauss(o.via_sigma));
+    {
+      const Eigen::Vector2d c = CarryDirection();
+      const Eigen::Vector2d side(-c.y(), c.x());
+      d.via = side * gauss(o.via_sigma) + c * gauss(o.via_along * o.via_sigma);
+    }
     d.lift = gauss(o.lift_sigma);
     d.yaw = gauss(o.yaw_sigma);
     if (o.task == TutorTask::kRotate) {

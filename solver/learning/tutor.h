@@ -15,8 +15,10 @@
 /// so every speed profile is a sum of bell-shaped minimum-jerk profiles: lift, carry, lower.
 /// Per demonstration the tutor draws independent Gaussians: δ0 = R_W2ᵀ(ε1 − ε2), the random
 /// start positions ε1, ε2 ~ N(0, start_sigma² I) (horizontal, world) of L1 and L2; δg ~
-/// N(0, goal_sigma²) per horizontal axis (placement); δv ~ N(0, via_sigma²) per horizontal
-/// axis; δH ~ N(0, lift_sigma²). Variation is thus small at grasp and placement and large in
+/// N(0, goal_sigma²) per horizontal axis (placement); δv = n·N(0, via_sigma²) +
+/// c·N(0, (via_along·via_sigma)²) with c the horizontal carry direction and n ⊥ c (mostly a
+/// sideways detour: a detour along the path looks like a timing difference, which DTW takes
+/// out); δH ~ N(0, lift_sigma²). Variation is thus small at grasp and placement and large in
 /// between.
 ///
 /// Orientation of L1 in L2's frame: stack keeps L1 upright, R_21 = Rz(ψ0 + δψ) (random start
@@ -67,7 +69,8 @@ struct TutorOptions {
   double warp = 0.3;                ///< bound of the time-warp coefficient a
   double start_sigma = 0.005;       ///< m, random start position of each object (horizontal)
   double goal_sigma = 0.002;        ///< m, placement spread (horizontal)
-  double via_sigma = 0.03;          ///< m, mid-course spread (horizontal)
+  double via_sigma = 0.03;          ///< m, mid-course spread sideways (horizontal, ⊥ carry direction)
+  double via_along = 0.3;           ///< mid-course spread along the carry direction, × via_sigma
   double lift = -1.0;               ///< m, lift height H above the straight line (< 0: 0.1 stack, 0.06 rotate)
   double lift_sigma = 0.015;        ///< m
   double yaw_sigma = 0.1;           ///< rad, random start yaw of L1
@@ -123,6 +126,8 @@ class Tutor {
  private:
   TutorSetup setup_;
   TutorOptions options_;
+  Eigen::Vector2d CarryDirection() const;  // unit, horizontal, start → goal in L2's frame
+  Eigen::Matrix2d ViaCovariance() const;   // Cov(δv)
   double lift_ = 0.0;
   double yaw0_ = 0.0;  // nominal yaw ψ0 of L1 in L2's frame
 };

@@ -18,14 +18,32 @@ void Residual(const Eigen::VectorXd& x, const Eigen::Ref<const Eigen::VectorXd>&
     if (wrap[k]) r[k] = WrapAngle(r[k]);
 }
 
-void CheckTask(const Task* task, int dim, const char* term) {
-  if (!task) throw InputError(std::string(term) + ": no task");
-  if (task->dim() != dim)
-    throw InputError(std::string(term) + ": task '" + task->name() + "' has " + std::to_string(task->dim()) +
-                     " components, the statistics have " + std::to_string(dim));
+void CheckTask(const TaskStack& task, int dim, const char* term) {
+  if (task.dim() != dim)
+    throw InputError(std::string(term) + ": the task has " + std::to_string(task.dim()) + " components, expected " +
+                     std::to_string(dim));
 }
 
 }  // namespace
+
+TaskStack::TaskStack(std::vector<std::shared_ptr<const Task>> tasks) : tasks_(std::move(tasks)) {
+  if (tasks_.empty()) throw InputError("task stack: expected at least one task");
+  for (const auto& t : tasks_) {
+    if (!t) throw InputError("task stack: null task");
+    dim_ += t->dim();
+  }
+}
+
+void TaskStack::Compute(const Model& model, const Data& data, const LinkedObjects* links, Eigen::VectorXd& x,
+                        Eigen::MatrixXd& J) const {
+  if (x.size() != dim_) x.resize(dim_);
+  if (J.rows() != dim_ || J.cols() != model.nq()) J.resize(dim_, model.nq());
+  int row = 0;
+  for (const auto& t : tasks_) {
+    t->Compute(model, data, links, x.segment(row, t->dim()), J.middleRows(row, t->dim()));
+    row += t->dim();
+  }
+}
 
 // ---------------------------------------------------------------- statistics
 
@@ -56,9 +74,9 @@ void TaskStatistics::At(double s, Eigen::Ref<Eigen::VectorXd> mu, Eigen::Ref<Eig
 
 // ---------------------------------------------------------------- imitation
 
-ImitationTerm::ImitationTerm(std::shared_ptr<const Task> task, TaskStatistics stats, double min_variance)
+ImitationTerm::ImitationTerm(TaskStack task, TaskStatistics stats, double min_variance)
     : task_(std::move(task)), stats_(std::move(stats)), min_variance_(min_variance) {
-  CheckTask(task_.get(), stats_.dim(), "imitation");
+  CheckTask(task_, stats_.dim(), "imitation");
   if (!stats_.wrap.empty() && static_cast<int>(stats_.wrap.size()) != stats_.dim())
     throw InputError("imitation: wrap flags must match the task dimension");
   if (!(min_variance_ >= 0)) throw InputError("imitation: min_variance must be >= 0");
@@ -85,8 +103,7 @@ void ImitationTerm::Prepare(int T) {
 
 double ImitationTerm::Evaluate(const State& s, Eigen::VectorXd* grad) {
   if (s.T != prepared_T_) Prepare(s.T);
-  if (J_.cols() != s.model.nq()) J_.resize(task_->dim(), s.model.nq());
-  task_->Compute(s.model, s.data, s.links, x_, J_);
+  task_.Compute(s.model, s.data, s.links, x_, J_);
   Residual(x_, mu_[s.t], stats_.wrap, r_);
   const double scale = 1.0 / (s.T + 1);
   const Eigen::VectorXd Pr = precision_[s.t] * r_;
@@ -98,10 +115,9 @@ double ImitationTerm::Evaluate(const State& s, Eigen::VectorXd* grad) {
 
 // ---------------------------------------------------------------- final target
 
-FinalTargetTerm::FinalTargetTerm(std::shared_ptr<const Task> task, Eigen::VectorXd target, Eigen::VectorXd sigma,
-                                 std::vector<bool> wrap)
+FinalTargetTerm::FinalTargetTerm(TaskStack task, Eigen::VectorXd target, Eigen::VectorXd sigma, std::vector<bool> wrap)
     : task_(std::move(task)), target_(std::move(target)), wrap_(std::move(wrap)) {
-  CheckTask(task_.get(), static_cast<int>(target_.size()), "final target");
+  CheckTask(task_, static_cast<int>(target_.size()), "final target");
   if (sigma.size() != target_.size() || !(sigma.array() > 0).all() || !target_.allFinite())
     throw InputError("final target: expected finite targets and one positive tolerance per component");
   precision_ = sigma.array().square().inverse().matrix();
@@ -109,9 +125,7 @@ FinalTargetTerm::FinalTargetTerm(std::shared_ptr<const Task> task, Eigen::Vector
 
 double FinalTargetTerm::Evaluate(const State& s, Eigen::VectorXd* grad) {
   if (s.t != s.T) return 0.0;
-  if (J_.cols() != s.model.nq()) J_.resize(task_->dim(), s.model.nq());
-  x_.resize(task_->dim());
-  task_->Compute(s.model, s.data, s.links, x_, J_);
+  task_.Compute(s.model, s.data, s.links, x_, J_);
   Residual(x_, target_, wrap_, r_);
   const Eigen::VectorXd Pr = precision_.cwiseProduct(r_);
   if (grad) grad->noalias() += 2.0 * (J_.transpose() * Pr);

@@ -48,6 +48,22 @@ class TrajectoryTerm {
   virtual double Evaluate(const Eigen::MatrixXd& Q, double dt, Eigen::MatrixXd* G) = 0;
 };
 
+/// Several task descriptors stacked into one task space, x = [x_1; x_2; …], J likewise (e.g.
+/// position of L1 in L2 and the polar angles of L1's axis in L2).
+class TaskStack {
+ public:
+  explicit TaskStack(std::vector<std::shared_ptr<const Task>> tasks);
+  int dim() const { return dim_; }
+  const std::vector<std::shared_ptr<const Task>>& tasks() const { return tasks_; }
+  /// x (dim) and J (dim × nq); throws InputError on size mismatches.
+  void Compute(const Model& model, const Data& data, const LinkedObjects* links, Eigen::VectorXd& x,
+               Eigen::MatrixXd& J) const;
+
+ private:
+  std::vector<std::shared_ptr<const Task>> tasks_;
+  int dim_ = 0;
+};
+
 /// Time-varying Gaussian statistics of a task: μ(s), Σ(s) at normalised time s ∈ [0, 1], from
 /// N samples (s_k, μ_k, Σ_k), linearly interpolated. `wrap` marks angle components whose
 /// differences are wrapped into (−π, π].
@@ -68,15 +84,17 @@ struct TaskStatistics {
 /// Mahalanobis distance², independent of the step size. ∂ℓ/∂q = (2/(T+1)) Jᵀ Σ⁻¹ (x − μ).
 class ImitationTerm final : public StateTerm {
  public:
-  ImitationTerm(std::shared_ptr<const Task> task, TaskStatistics stats, double min_variance = 1e-8);
+  ImitationTerm(TaskStack task, TaskStatistics stats, double min_variance = 1e-8);
   std::string name() const override { return "imitation"; }
   double Evaluate(const State& s, Eigen::VectorXd* grad) override;
   /// Per-state Mahalanobis distance² of the last evaluations (indexed by t; for reports).
   const std::vector<double>& distances() const { return d2_; }
+  const TaskStatistics& statistics() const { return stats_; }
+  const TaskStack& task() const { return task_; }
 
  private:
   void Prepare(int T);
-  std::shared_ptr<const Task> task_;
+  TaskStack task_;
   TaskStatistics stats_;
   double min_variance_;
   int prepared_T_ = -1;
@@ -91,13 +109,12 @@ class ImitationTerm final : public StateTerm {
 /// zero elsewhere. ∂ℓ_T/∂q = 2 Jᵀ P (x − x*).
 class FinalTargetTerm final : public StateTerm {
  public:
-  FinalTargetTerm(std::shared_ptr<const Task> task, Eigen::VectorXd target, Eigen::VectorXd sigma,
-                  std::vector<bool> wrap = {});
+  FinalTargetTerm(TaskStack task, Eigen::VectorXd target, Eigen::VectorXd sigma, std::vector<bool> wrap = {});
   std::string name() const override { return "final_target"; }
   double Evaluate(const State& s, Eigen::VectorXd* grad) override;
 
  private:
-  std::shared_ptr<const Task> task_;
+  TaskStack task_;
   Eigen::VectorXd target_, precision_;
   std::vector<bool> wrap_;
   Eigen::VectorXd x_, r_;

@@ -82,7 +82,7 @@ TEST(CostGradients, Imitation) {
   Fixture f;
   std::mt19937 rng(11);
   auto task = std::make_shared<PositionTask>("L1_in_L2", BodyRef::Linked(0), BodyRef::Linked(1), BodyRef::Linked(1));
-  ImitationTerm term(task, SomeStatistics(3, rng));
+  ImitationTerm term(TaskStack({task}), SomeStatistics(3, rng));
   for (int trial = 0; trial < 5; ++trial) {
     const Eigen::VectorXd q = RandomNear(f.model, f.q0, 0.3, rng);
     const int t = trial * 7;
@@ -99,7 +99,7 @@ TEST(CostGradients, ImitationWithPolarAnglesWrapped) {
   TaskStatistics s = SomeStatistics(2, rng);
   s.mean.col(0).array() += 0.6;  // θ away from the pole
   s.wrap = {false, true};
-  ImitationTerm term(task, s);
+  ImitationTerm term(TaskStack({task}), s);
   int used = 0;
   for (int trial = 0; trial < 20 && used < 5; ++trial) {
     const Eigen::VectorXd q = RandomNear(f.model, f.q0, 0.5, rng);
@@ -118,7 +118,7 @@ TEST(CostGradients, FinalTargetOnlyAtTheEnd) {
   Fixture f;
   std::mt19937 rng(13);
   auto task = std::make_shared<PositionTask>("L1_in_L2", BodyRef::Linked(0), BodyRef::Linked(1), BodyRef::Linked(1));
-  FinalTargetTerm term(task, Eigen::Vector3d(0, 0, 0.12), Eigen::Vector3d(0.01, 0.01, 0.005));
+  FinalTargetTerm term(TaskStack({task}), Eigen::Vector3d(0, 0, 0.12), Eigen::Vector3d(0.01, 0.01, 0.005));
   const Eigen::VectorXd q = RandomNear(f.model, f.q0, 0.3, rng);
   EXPECT_EQ(StateValue(term, f.model, f.links, q, 5, 30), 0.0);
   double v = 0;
@@ -198,8 +198,8 @@ TEST(CostInput, BadStatisticsAndMarginsThrow) {
   s.time = {0, 1};
   s.mean = Eigen::MatrixXd::Zero(2, 2);  // 2 components for a 3-D task
   s.covariance = {Eigen::MatrixXd::Identity(2, 2), Eigen::MatrixXd::Identity(2, 2)};
-  EXPECT_THROW(ImitationTerm(task, s), InputError);
-  EXPECT_THROW(FinalTargetTerm(task, Eigen::Vector3d::Zero(), Eigen::Vector3d(1, 0, 1)), InputError);
+  EXPECT_THROW(ImitationTerm(TaskStack({task}), s), InputError);
+  EXPECT_THROW(FinalTargetTerm(TaskStack({task}), Eigen::Vector3d::Zero(), Eigen::Vector3d(1, 0, 1)), InputError);
   Fixture f;
   auto cmodel = std::make_shared<CollisionModel>(f.model);
   EXPECT_THROW(CollisionTerm(cmodel, {0}, 0.0), InputError);

@@ -1,0 +1,79 @@
+// motif solve: optimise the via-points of a movement request.
+#include "model/error.h"
+#include "service/cli/command.h"
+#include "service/movement_request.h"
+
+#include <cstdio>
+#include <fstream>
+
+namespace motif::cli {
+namespace {
+
+struct SolveOptions {
+  std::string request;
+  std::string solver;
+  std::string gradient;
+  std::string output;
+  bool json = false;
+};
+
+void PrintSummary(const nlohmann::json& r) {
+  std::printf("request   %s\n", r.value("name", "").c_str());
+  std::printf("status    %s  (%s)\n", r.value("status", "").c_str(), r.value("message", "").c_str());
+  if (!r.contains("cost")) return;
+  std::printf("solver    %s, %s gradient\n", r.value("solver", "").c_str(), r.value("gradient", "").c_str());
+  std::printf("\n%-14s %14s %14s\n", "cost", "initial", "optimised");
+  for (auto it = r["cost"].begin(); it != r["cost"].end(); ++it)
+    std::printf("%-14s %14.6g %14.6g\n", it.key().c_str(), r["initial_cost"].value(it.key(), 0.0), it->get<double>());
+  auto num = [&](const char* k) { return r[k].is_number() ? r[k].get<double>() : INFINITY; };
+  std::printf("\nclearance %.4f m optimised, %.4f m initial (required %.4f m)\n", num("min_clearance"),
+              num("initial_min_clearance"), r.value("clearance", 0.0));
+  std::printf("joint-limit margin %.4f\n", num("joint_limit_margin"));
+  const auto& st = r["stats"];
+  std::printf("iterations %d, evaluations %d, gradients %d, wall time %.3f s\n", st.value("iterations", 0),
+              st.value("evaluations", 0), st.value("gradient_evaluations", 0), st.value("wall_time_s", 0.0));
+}
+
+int RunSolve(const SolveOptions& o) {
+  nlohmann::json result;
+  try {
+    MovementRequest request = LoadRequest(o.request);
+    if (!o.solver.empty()) request.solver.name = opt::CanonicalBackendName(o.solver);
+    if (!o.gradient.empty()) {
+      if (o.gradient != "adjoint" && o.gradient != "finite-difference")
+        throw InputError("--gradient: expected adjoint or finite-difference, got '" + o.gradient + "'");
+      request.gradient = o.gradient == "adjoint" ? opt::GradientMode::kAdjoint : opt::GradientMode::kFiniteDifference;
+    }
+    auto session = BuildSession(request);
+    result = SolveRequest(*session);
+  } catch (const InputError& e) {
+    result = InvalidResult(o.request, e.what());
+    if (!o.json) std::fprintf(stderr, "motif solve: error: %s\n", e.what());
+  }
+  if (!o.output.empty()) {
+    std::ofstream out(o.output);
+    if (!out) throw InputError("--output: cannot write '" + o.output + "'");
+    out << result.dump(1) << "\n";
+  }
+  if (o.json)
+    std::printf("%s\n", result.dump().c_str());
+  else if (result.contains("cost"))
+    PrintSummary(result);
+  return ExitStatus(result);
+}
+
+Runner Setup(CLI::App& app) {
+  auto o = std::make_shared<SolveOptions>();
+  app.add_option("request", o->request, "request JSON file (see service/movement_request.h)")->required();
+  app.add_option("--solver", o->solver, "backend: ipopt, slsqp, mma, lbfgs, bobyqa, cobyla (overrides the request)");
+  app.add_option("--gradient", o->gradient, "adjoint or finite-difference (overrides the request)");
+  app.add_option("-o,--output", o->output, "also write the result JSON to this file");
+  app.add_flag("--json", o->json, "print the result JSON (status, message, cost, viapoints, trajectory, ...)");
+  app.footer("Exit status: 0 converged, 1 another solver status, 2 invalid input.");
+  return [o] { return RunSolve(*o); };
+}
+
+MOTIF_COMMAND("solve", "optimise the via-points of a movement request with Ipopt or NLopt", Setup);
+
+}  // namespace
+}  // namespace motif::cli

@@ -509,6 +509,52 @@ struct CollisionAccess {
   }
 
   // Distances of the listed pairs; `running_min`: use the best distance so far as cutoff.
+  // Lower bound of a shape pair's distance from the bounding spheres.
+  static double Bound(const CollisionModel& cm, const Data& data, CollisionData& cd, int k) {
+    const ShapePair& sp = cm.shape_pairs_[k];
+    const Iso3& Xa = Pose(cm, data, cd, sp.shape_a);
+    const Iso3& Xb = Pose(cm, data, cd, sp.shape_b);
+    return (Xb.translation() - Xa.translation()).norm() - cm.shapes_[sp.shape_a].bounding_radius -
+           cm.shapes_[sp.shape_b].bounding_radius;
+  }
+
+  // Distance of body pair i (minimum over its shape pairs) into cd.pair_results[i]. The shape
+  // pair with the smallest bound goes first; the others are computed exactly only if their
+  // bound is below the minimum so far (and below `cutoff`).
+  static const PairDistance& PairMinimum(const CollisionModel& cm, const Data& data, CollisionData& cd, int i,
+                                         double cutoff) {
+    const CollisionPair& p = cm.pairs_[i];
+    const int first = p.first_shape_pair, n = p.num_shape_pairs;
+    int k0 = first;
+    if (n > 1) {
+      double b0 = std::numeric_limits<double>::infinity();
+      for (int k = first; k < first + n; ++k) {
+        const double b = Bound(cm, data, cd, k);
+        if (b < b0) {
+          b0 = b;
+          k0 = k;
+        }
+      }
+    }
+    PairDistance& pr = cd.pair_results[i];
+    pr = PairDistance{};
+    double best = cutoff;
+    auto take = [&](int k) {
+      PairDistance& r = cd.shape_results[k];
+      ShapeDistance(cm, data, cd, k, best, r);
+      if (r.exact) {
+        if (!pr.exact || r.distance < pr.distance) pr = r;
+        best = std::min(best, r.distance);
+      } else if (!pr.exact && (pr.shape_pair < 0 || r.distance < pr.distance)) {
+        pr = r;
+      }
+    };
+    take(k0);
+    for (int k = first; k < first + n; ++k)
+      if (k != k0) take(k);
+    return pr;
+  }
+
   static void Distances(const CollisionModel& cm, const Data& data, CollisionData& cd, std::span<const int> pairs,
                         double cutoff, bool running_min, int* best_pair, double* best) {
     Check(cm, data, cd);
@@ -519,17 +565,10 @@ struct CollisionAccess {
       if (i < 0 || i >= np)
         throw InputError("collision query: pair index " + std::to_string(i) + " out of range [0, " +
                          std::to_string(np) + ")");
-      const CollisionPair& p = cm.pairs_[i];
-      PairDistance& pr = cd.pair_results[i];
-      pr = PairDistance{};
-      for (int k = p.first_shape_pair; k < p.first_shape_pair + p.num_shape_pairs; ++k) {
-        PairDistance& r = cd.shape_results[k];
-        ShapeDistance(cm, data, cd, k, running_min ? std::min(cutoff, best_d) : cutoff, r);
-        if (r.distance < pr.distance || pr.shape_pair < 0) pr = r;
-        if (r.exact && r.distance < best_d) {
-          best_d = r.distance;
-          best_i = i;
-        }
+      const PairDistance& pr = PairMinimum(cm, data, cd, i, running_min ? std::min(cutoff, best_d) : cutoff);
+      if (pr.exact && pr.distance < best_d) {
+        best_d = pr.distance;
+        best_i = i;
       }
     }
     if (best) *best = best_d;
@@ -857,18 +896,7 @@ CollisionData& CollisionData::operator=(CollisionData&&) noexcept = default;
 // ---- queries ----------------------------------------------------------------------------
 
 void ComputeDistances(const CollisionModel& cm, const Data& data, CollisionData& cd, double cutoff) {
-  // Without a pair list: iterate all pairs without building an index vector.
-  CollisionAccess::Check(cm, data, cd);
-  for (int i = 0; i < cm.num_pairs(); ++i) {
-    const CollisionPair& p = cm.pairs()[i];
-    PairDistance& pr = cd.pair_results[i];
-    pr = PairDistance{};
-    for (int k = p.first_shape_pair; k < p.first_shape_pair + p.num_shape_pairs; ++k) {
-      PairDistance& r = cd.shape_results[k];
-      CollisionAccess::ShapeDistance(cm, data, cd, k, cutoff, r);
-      if (r.distance < pr.distance || pr.shape_pair < 0) pr = r;
-    }
-  }
+  CollisionAccess::Distances(cm, data, cd, CollisionAccess::All(cm), cutoff, false, nullptr, nullptr);
 }
 
 void ComputeDistances(const CollisionModel& cm, const Data& data, CollisionData& cd, std::span<const int> pairs,

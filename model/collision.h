@@ -257,8 +257,11 @@ class CollisionData {
 };
 
 /// Distances of the given pairs (indices into cmodel.pairs(); all pairs in the overloads
-/// without `pairs`) at the body poses of `data` (after ForwardKinematics). Shape pairs whose
-/// bounding spheres are at least `cutoff` apart get only that lower bound (exact = false).
+/// without `pairs`) at the body poses of `data` (after ForwardKinematics), into
+/// cdata.pair_results: exact, unless the bounding spheres of all its shape pairs are at least
+/// `cutoff` apart (then only that lower bound, exact = false). Within a body pair, a shape
+/// pair whose bounding-sphere bound is not below the pair's minimum so far cannot be the
+/// minimum; its shape_results entry gets only the bound (exact = false).
 /// Throws InputError if `data` or `cdata` belong to another model or an index is out of range.
 void ComputeDistances(const CollisionModel& cmodel, const Data& data, CollisionData& cdata,
                       double cutoff = std::numeric_limits<double>::infinity());
@@ -284,7 +287,8 @@ double ProximityCost(const CollisionModel& cmodel, const Model& model, const Dat
                      std::span<const int> pairs, double margin, Eigen::Ref<Eigen::VectorXd> grad);
 
 /// Smallest signed distance over all pairs (or the given ones); +inf without pairs. Writes the
-/// index of the closest pair to *pair (-1 without pairs).
+/// index of the closest pair to *pair (-1 without pairs). The running minimum is the cutoff
+/// for the pairs after it, so other pairs' results in cdata may be lower bounds only.
 double MinimumDistance(const CollisionModel& cmodel, const Data& data, CollisionData& cdata, int* pair = nullptr);
 double MinimumDistance(const CollisionModel& cmodel, const Data& data, CollisionData& cdata,
                        std::span<const int> pairs, int* pair = nullptr);

@@ -912,6 +912,23 @@ TEST(CollisionQueries, MinimumDistanceAndClosestPairs) {
     for (const PairDistance& r : cd.pair_results) ref = std::min(ref, r.distance);
     EXPECT_DOUBLE_EQ(dmin, ref);
     EXPECT_DOUBLE_EQ(cd.pair_results[best].distance, ref);
+    // Against every shape pair computed exactly (ProximityCost with a margin beyond all
+    // bounds skips nothing).
+    Eigen::VectorXd none;
+    ProximityCost(cm, m, data, cd, 100.0, none);
+    CollisionData pruned_data(cm);
+    ComputeDistances(cm, data, pruned_data);
+    for (int i = 0; i < cm.num_pairs(); ++i) {
+      const CollisionPair& p = cm.pairs()[i];
+      double brute = std::numeric_limits<double>::infinity();
+      for (int k = p.first_shape_pair; k < p.first_shape_pair + p.num_shape_pairs; ++k) {
+        ASSERT_TRUE(cd.shape_results[k].exact);
+        brute = std::min(brute, cd.shape_results[k].distance);
+      }
+      const PairDistance& pruned = pruned_data.pair_results[i];
+      EXPECT_TRUE(pruned.exact);
+      EXPECT_DOUBLE_EQ(pruned.distance, brute) << i;
+    }
     const std::vector<ClosestPair> top = ClosestPairs(cm, m, data, cd, 5);
     ASSERT_EQ(top.size(), 5u);
     EXPECT_DOUBLE_EQ(top[0].result.distance, ref);

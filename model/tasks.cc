@@ -76,6 +76,13 @@ void Task::Error(const Eigen::Ref<const Eigen::VectorXd>& x_target, const Eigen:
   e = x_target - x;
 }
 
+void Task::ErrorJacobians(const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
+                          Eigen::Ref<Eigen::MatrixXd> dE_dtarget, Eigen::Ref<Eigen::MatrixXd> dE_dx) const {
+  dE_dtarget.setIdentity();
+  dE_dx.setIdentity();
+  dE_dx *= -1.0;
+}
+
 // ---------------------------------------------------------------- position
 
 PositionTask::PositionTask(std::string name, BodyRef effector, BodyRef reference, BodyRef frame, const std::string& axes)
@@ -157,6 +164,32 @@ void EulerTask::Error(const Eigen::Ref<const Eigen::VectorXd>& x_target, const E
   const Eigen::AngleAxisd aa(ToRotation(tgt) * ToRotation(cur).transpose());
   const Vec3 w = aa.angle() * aa.axis();
   e = EulerRateMap(cur).inverse() * w;
+}
+
+void EulerTask::ErrorJacobians(const Eigen::Ref<const Eigen::VectorXd>& x_target,
+                               const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::MatrixXd> dE_dtarget,
+                               Eigen::Ref<Eigen::MatrixXd> dE_dx) const {
+  if (!full_) {
+    Task::ErrorJacobians(x_target, x, dE_dtarget, dE_dx);
+    return;
+  }
+  const double h = 1e-6;
+  Eigen::Vector3d ep, em;
+  Eigen::VectorXd tp = x_target, tm = x_target, xp = x, xm = x;
+  for (int k = 0; k < 3; ++k) {
+    tp[k] += h;
+    tm[k] -= h;
+    Error(tp, x, ep);
+    Error(tm, x, em);
+    dE_dtarget.col(k) = (ep - em) / (2 * h);
+    tp[k] = tm[k] = x_target[k];
+    xp[k] += h;
+    xm[k] -= h;
+    Error(x_target, xp, ep);
+    Error(x_target, xm, em);
+    dE_dx.col(k) = (ep - em) / (2 * h);
+    xp[k] = xm[k] = x[k];
+  }
 }
 
 // ---------------------------------------------------------------- polar

@@ -50,6 +50,12 @@ class Task {
   virtual void Error(const Eigen::Ref<const Eigen::VectorXd>& x_target, const Eigen::Ref<const Eigen::VectorXd>& x,
                      Eigen::Ref<Eigen::VectorXd> e) const;
 
+  /// Derivatives of Error with respect to the target and the value (dim × dim each). Default
+  /// (Error = x* − x, also with angle wrapping away from the wrap point): +I and −I.
+  virtual void ErrorJacobians(const Eigen::Ref<const Eigen::VectorXd>& x_target,
+                              const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::MatrixXd> dE_dtarget,
+                              Eigen::Ref<Eigen::MatrixXd> dE_dx) const;
+
   /// Human-readable description of the value components (e.g. {"x","z"}).
   const std::vector<std::string>& components() const { return components_; }
 
@@ -98,6 +104,10 @@ class EulerTask final : public Task {
   const char* kind() const override { return "euler"; }
   void Error(const Eigen::Ref<const Eigen::VectorXd>& x_target, const Eigen::Ref<const Eigen::VectorXd>& x,
              Eigen::Ref<Eigen::VectorXd> e) const override;
+  /// For all three angles, by central differences of Error (step 1e-6, error ~1e-10); a
+  /// subset of angles has the default ±I.
+  void ErrorJacobians(const Eigen::Ref<const Eigen::VectorXd>& x_target, const Eigen::Ref<const Eigen::VectorXd>& x,
+                      Eigen::Ref<Eigen::MatrixXd> dE_dtarget, Eigen::Ref<Eigen::MatrixXd> dE_dx) const override;
   /// Rotation from the three Euler angles, and back (β in [−π/2, π/2]).
   static Mat3 ToRotation(const Vec3& abc);
   static Vec3 FromRotation(const Mat3& R);

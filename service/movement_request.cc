@@ -406,7 +406,7 @@ std::unique_ptr<MovementSession> BuildSession(const MovementRequest& request) {
   setup.lower = lower;
   setup.upper = upper;
   setup.gradient = r.gradient;
-  setup.adjoint = opt::RolloutAdjointFunction();
+  setup.adjoint = opt::RolloutAdjointFunction(s->links.get());
   if (setup.gradient == opt::GradientMode::kAdjoint && !setup.adjoint)
     throw InputError(r.source + ": the adjoint gradient is not available in this build; ask for "
                      "\"solver\": {\"gradient\": \"finite-difference\"}");
@@ -510,6 +510,12 @@ json SolveRequest(MovementSession& s) {
         {"wall_time_s", sr.wall_time_s}}},
       {"history", sr.history},
       {"prepare_error", s.prepare_error},
+      {"rollout",
+       {{"steps", ro.steps},
+        {"dt", ro.dt},
+        {"scaled_steps", ro.scaled_steps},
+        {"saturated_steps", ro.saturated_steps},
+        {"clamped_steps", ro.clamped_steps}}},
       {"seed", s.request.seed}};
   return result;
 }

@@ -1,12 +1,47 @@
 #pragma once
-/// The exact gradient of a rollout cost with respect to the via-point targets (reverse pass
-/// over the attractor and IK steps, DESIGN.md "Exact gradients through the rollout").
+/// The gradient of a rollout cost with respect to the via-point targets: one reverse pass over
+/// the IK steps and the attractor (backpropagation through time, DESIGN.md "Exact gradients
+/// through the rollout").
+///
+/// Forward step t (ik.h, controller.h), with r = r_{t+1}, nothing saturated and s = 1:
+///     e = K Err(r, x(q)),  z = α W⁻¹ ∇H(q),  A = J W⁻¹ Jᵀ + λI,
+///     y = A⁻¹ (e + J z),   δq = W⁻¹ Jᵀ y − z,   q_{t+1} = q_t + δq.
+/// Reverse, for Λ = ∂C/∂q_{t+1} (the total derivative, future steps included):
+///     a = W⁻¹ Λ,  b = A⁻¹ J a,  c = W⁻¹ Jᵀ b,  u = a − c
+///     ∂C/∂q_t  = G_t + Λ + J̇(u)ᵀ y − J̇(δq)ᵀ b + K Jᵀ (∂Err/∂x)ᵀ b + α ∇²H (c − a)
+///     ∂C/∂r_{t+1} += K (∂Err/∂r)ᵀ b
+/// where J̇(v) = Σ_k (∂J/∂q_k) v_k, the derivative of the task Jacobian along v. The identity
+/// yᵀ (∂J/∂q_j) u = (J̇(u)ᵀ y)_j holds because every row of J is the gradient of its task value
+/// (second derivatives commute). The attractor's reverse pass (AttractorAdjoint) then maps
+/// ∂C/∂r to the via-point targets. Everything uses the rollout's per-step record (J, the
+/// Cholesky factor of A, y, z, W⁻¹, scale, saturation) and no n × n matrix.
+///
+/// Limits: a joint saturated in a step (ik.h) is fixed there (W⁻¹_ii = 0) at its bound β_i,
+/// which is constant for a velocity bound and β_i = q_lim,i − q_i for a position bound; both
+/// are differentiated exactly. A velocity-scaled step δq = s δq⁰ with s = v_max,k Δt / |δq⁰_k|
+/// is differentiated through s as well. A step that is both scaled and saturated is not
+/// supported: the gradient is then flagged (AdjointReport::unsupported_steps > 0).
+///
+/// How J̇(v) is computed: by central differences of the stacked task Jacobian along v,
+/// (J(q + h v̂) − J(q − h v̂)) |v| / 2h with v̂ = v/|v| and h = 1e-5 (rad or m), whose error is
+/// O(h²) ≈ 1e-10 relative — two extra task Jacobian evaluations per direction, four per step.
+/// It is not a closed-form second derivative; tests/optim/adjoint_test.cc compares the whole
+/// gradient with central differences over the via-points.
 #include "solver/optim/movement_problem.h"
 
 namespace motif::opt {
 
-/// The rollout adjoint as a MovementSetup::adjoint hook; empty while no exact reverse pass
-/// is built into this library (requests must then ask for the finite-difference variant).
-RolloutAdjoint RolloutAdjointFunction();
+/// What the last reverse pass met.
+struct AdjointReport {
+  int scaled_steps = 0;
+  int saturated_steps = 0;
+  int unsupported_steps = 0;  ///< scaled and saturated at once: gradient not exact there
+};
+
+/// The rollout adjoint as a MovementSetup::adjoint hook. `links` is the linked-object table
+/// the controller's tasks use (may be null); `report` (optional) receives what the last call
+/// met. The controller's secondary costs must provide Hessian-vector products
+/// (SecondaryCost::has_hessian); otherwise the hook throws InputError naming the cost.
+RolloutAdjoint RolloutAdjointFunction(const LinkedObjects* links, std::shared_ptr<AdjointReport> report = nullptr);
 
 }  // namespace motif::opt

@@ -1,16 +1,18 @@
 // Collision distances of the bundled humanoid in its default scene (DefaultRobotPath() +
 // DefaultScenePath()), with the default CollisionModel pair list.
 //
-// Distance/humanoid_default_scene: one evaluation = every configured pair (all shape pairs,
-//   exact, no cutoff): ComputeDistances. Configurations: 16 seeded random ones in the joint
+// Distance/humanoid_default_scene: one evaluation = the exact distance of every configured
+//   body pair (no cutoff): ComputeDistances. Within a body pair, shape pairs whose
+//   bounding-sphere bound cannot beat the pair's minimum so far are not computed (counter
+//   `evaluated` at the start configuration). Configurations: 16 seeded random ones in the joint
 //   limits (base kept within ±0.2 m / ±0.3 rad of the start, so the arms reach table and cups),
 //   cycled; forward kinematics is done in set-up. Self-penetrating ones (arms through the
 //   torso) are part of the mix; counter `penetrating` = their share of shape pairs.
 // Distance/humanoid_default_scene_start: the same at the scene's start configuration (no
-//   penetration), and FclPublicDistance/humanoid_default_scene_start: the same shape pairs
-//   through FCL's public fcl::distance(CollisionObject, CollisionObject) with GST_LIBCCD and
-//   the same GJK tolerance (the result reused, cleared per call; signed distance off since
-//   nothing penetrates there), for comparison.
+//   penetration), and FclPublicDistance/humanoid_default_scene_start: the shape pairs ours
+//   evaluates there, through FCL's public fcl::distance(CollisionObject, CollisionObject) with
+//   GST_LIBCCD and the same GJK tolerance (poses set per evaluation, the result reused and
+//   cleared per call; signed distance off, since nothing penetrates there), for comparison.
 // ProximityCost/humanoid_default_scene: H and ∂H/∂q with margin 0.05 m (shape pairs whose
 //   bounding spheres are farther apart than the margin are skipped), random configurations.
 // MinimumDistance/humanoid_default_scene: the smallest distance (the running minimum is used
@@ -107,6 +109,10 @@ void BM_DistanceStart(benchmark::State& state) {
     benchmark::DoNotOptimize(cd.pair_results.data());
   }
   Counters(state, *h.cm);
+  ComputeDistances(*h.cm, data, cd);
+  int evaluated = 0;
+  for (const PairDistance& r : cd.shape_results) evaluated += r.exact;
+  state.counters["evaluated"] = evaluated;
   state.counters["min_distance"] = MinimumDistance(*h.cm, data, cd);
 }
 BENCHMARK(BM_DistanceStart)->Name("Distance/humanoid_default_scene_start")->Unit(benchmark::kMicrosecond);
@@ -139,19 +145,27 @@ void BM_FclPublicDistanceStart(benchmark::State& state) {
   request.enable_signed_distance = false;
   request.distance_tolerance = cm.options().gjk_tolerance;
   fcl::DistanceResultd result;
+  // The shape pairs ours computes exactly at q0 (the others cannot be their body pair's minimum).
+  CollisionData cd(cm);
+  ComputeDistances(cm, data, cd);
+  std::vector<int> evaluated;
+  for (std::size_t k = 0; k < cm.shape_pairs().size(); ++k)
+    if (cd.shape_results[k].exact) evaluated.push_back(static_cast<int>(k));
   double sum = 0;
   for (auto _ : state) {
     for (std::size_t i = 0; i < objects.size(); ++i) {  // poses, as ours computes them per query
       const CollisionShape& s = cm.shapes()[i];
       objects[i]->setTransform(data.X_WB[s.body] * s.X_BG);
     }
-    for (const ShapePair& sp : cm.shape_pairs()) {
+    for (int k : evaluated) {
+      const ShapePair& sp = cm.shape_pairs()[k];
       result.clear();
       sum += fcl::distance(objects[sp.shape_a].get(), objects[sp.shape_b].get(), request, result);
     }
     benchmark::DoNotOptimize(sum);
   }
   Counters(state, cm);
+  state.counters["evaluated"] = static_cast<double>(evaluated.size());
 }
 BENCHMARK(BM_FclPublicDistanceStart)->Name("FclPublicDistance/humanoid_default_scene_start")->Unit(benchmark::kMicrosecond);
 

@@ -5,8 +5,7 @@
 /// Geometry of every body (box, sphere, cylinder, capsule; STL meshes as the convex hull of
 /// their vertices) and the list of body pairs to check. A CollisionData holds the per-query
 /// state (world poses of the shapes, libccd objects, results); build one per CollisionModel
-/// and per thread. After construction, evaluating distances of separated shapes does not
-/// allocate (see "Allocation" below).
+/// and per thread. Queries do not allocate (see "Allocation" below).
 ///
 /// Roles of bodies (recomputed by UpdatePairs):
 ///   robot       a body with is_object == false (the root too, if it has shapes);
@@ -44,7 +43,7 @@
 ///                                     (exact depth) when penetrating;
 ///   box vs box                        GJK when separated, boxBox2 (separating axes, exact
 ///                                     depth) when penetrating;
-///   any other pair (cylinder, capsule or mesh hull vs box, cylinder or hull)
+///   any other pair (cylinder or capsule vs box or cylinder, anything vs a mesh hull)
 ///                                     libccd GJK (fcl::detail::GJKDistance, the routine
 ///                                     fcl::distance runs with GST_LIBCCD) when separated;
 ///                                     EPA or MPR when penetrating (PenetrationMethod).
@@ -58,8 +57,8 @@
 ///
 /// Meshes: binary and ASCII STL (scaled by Geometry::size) are represented by the convex
 /// hull of their vertices (a conservative stand-in for the mesh: distances are never
-/// larger than the mesh's). Other mesh formats and unreadable files are skipped; the
-/// skipped shapes are listed by skipped_shapes().
+/// larger than the mesh's). Other mesh formats are skipped and listed by skipped_shapes(); a
+/// missing or malformed STL file is an InputError.
 #include "model/kinematics.h"
 #include "model/model.h"
 
@@ -109,13 +108,16 @@ struct CollisionOptions {
   /// Configuration for the exclusion test of robot–robot pairs; empty: q = 0 clamped into
   /// the joint limits.
   Eigen::VectorXd reference_q;
-  /// Body-name pairs always checked (any roles except a body with itself), and never checked.
-  /// In `exclude`, "*" matches every body: {"head", "*"} removes every pair of the head.
+  /// Body-name pairs always checked (whatever the rules above say), and never checked (applied
+  /// last). "*" matches every body with shapes: {"head", "*"} in exclude removes every pair
+  /// of the head.
   std::vector<std::pair<std::string, std::string>> include;
   std::vector<std::pair<std::string, std::string>> exclude;
   /// libccd GJK: stop when the distance improves by less than this [m]. It bounds the error of
   /// distances of curved shapes, and (roughly as its square root) that of their nearest points
   /// and normals: 1e-9 leaves gradient errors of ~1e-4 relative for cylinder pairs, 1e-12 ~5e-6.
+  /// Cost: a cylinder pair takes ~1.6–2× longer at 1e-12 than at 1e-6 (box and sphere pairs
+  /// are unaffected).
   double gjk_tolerance = 1e-12;
   int gjk_max_iterations = 1000;
   PenetrationMethod penetration = PenetrationMethod::kEpa;

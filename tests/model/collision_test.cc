@@ -991,10 +991,20 @@ TEST(CollisionHumanoid, DefaultSceneGradientAndPairs) {
 
   std::mt19937 rng(2024);
   int checked = 0;
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(m.nq());
   for (int trial = 0; trial < 80 && checked < 12; ++trial) {
     Eigen::VectorXd q = RandomConfiguration(m, rng);
     q.head(3) *= 0.1;  // keep the base near the table
     checked += CheckGradient(m, cm, AllPairs(cm), q, 0.15, 0.003, 1e-5, 2e-5).checked;
+    // No operator new in the queries (penetrating configurations included).
+    ForwardKinematics(m, data, q);
+    g_allocations = 0;
+    g_counting = true;
+    ComputeDistances(cm, data, cd);
+    ProximityCost(cm, m, data, cd, 0.05, g);
+    MinimumDistance(cm, data, cd);
+    g_counting = false;
+    EXPECT_EQ(g_allocations.load(), 0);
   }
   EXPECT_GE(checked, 6);
 }

@@ -381,9 +381,16 @@ std::unique_ptr<MovementSession> BuildSession(const MovementRequest& request) {
 
   // Collision pairs for the cost and the clearance.
   s->collision = std::make_shared<CollisionModel>(model);
+  // "obstacles": what the movement must keep away from: objects of role "obstacle" and the
+  // other objects on the table (not L1, L2, what is carried, or the table itself).
   std::set<std::string> obstacles;
-  for (const SceneObject& o : r.scene.objects)
-    if (o.role == "obstacle") obstacles.insert(o.name);
+  for (const SceneObject& o : r.scene.objects) {
+    const int b = model.FindBody(o.name);
+    const bool linked = b == l1 || b == l2;
+    bool carried = false;
+    for (const auto& [body, parent] : attach) carried |= body == b;
+    if (o.role == "obstacle" || (o.role == "object" && !linked && !carried)) obstacles.insert(o.name);
+  }
   for (int i = 0; i < s->collision->num_pairs(); ++i) {
     const CollisionPair& p = s->collision->pairs()[i];
     const bool obstacle = obstacles.count(model.body(p.body_a).name) || obstacles.count(model.body(p.body_b).name);

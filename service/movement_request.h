@@ -21,7 +21,8 @@
 ///                 (defaults 1, 1000, 1, 1, 0.01; 0 switches a term off)
 ///   "margin":     collision cost safety distance, m (default 0.06): pairs closer than this cost
 ///   "clearance":  clearance the result must keep, m (default 0.02): reported and checked
-///   "collision":  "obstacles" (default: pairs with an object of role "obstacle") |
+///   "collision":  "obstacles" (default: pairs with an object of role "obstacle" or another
+///                 object than L1, L2 and the carried ones — distractors, a tray's cups) |
 ///                 "environment" (every robot/carried-object vs scene pair) | "all" (plus self pairs)
 ///   "bounds":     {"position": m, "angle": rad}: via-points may move at least this far from the
 ///                 primitive mean (default 0.15 m, 0.5 rad; at least 3σ)

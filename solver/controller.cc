@@ -73,8 +73,8 @@ void Controller::Reset(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::
   else
     qdot_ = qdot;
   EvaluateTasks(true);
-  const Eigen::VectorXd v = J_ * qdot_;
-  attractor_.Reset(x_, v);
+  e_.noalias() = J_ * qdot_;  // e_ as scratch for the reference velocity
+  attractor_.Reset(x_, e_);
   e_.setZero();
   dq_.setZero();
   grad_.setZero();
@@ -112,8 +112,9 @@ void Controller::SetTasks(std::vector<std::shared_ptr<const Task>> tasks, const 
   J_.setZero(m, model_->nq());
   ik_.Resize(m);
   EvaluateTasks(true);
-  const Eigen::VectorXd v = J_ * qdot_;
-  attractor_.Reset(x_, v);
+  e_.noalias() = J_ * qdot_;
+  attractor_.Reset(x_, e_);
+  e_.setZero();
 }
 
 int Controller::TaskIndex(const std::string& name) const {

@@ -44,6 +44,7 @@ IkSolver::IkSolver(const Model& model, const IkOptions& options) : options_(opti
   winv_eff_ = winv_;
   z_.setZero(n_);
   b_.setZero(n_);
+  x_.setZero(n_);
   lo_.setZero(n_);
   hi_.setZero(n_);
   saturation_.setZero(n_);
@@ -135,29 +136,89 @@ void IkSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Re
     z_ *= scale_;
   }
 
-  // 3. Saturation: fix joints that leave the box at its bound, re-solve with the others.
-  for (int round = 0; round < n_; ++round) {
-    bool any = false;
-    for (int i = 0; i < n_; ++i) {
-      if (saturation_[i] != 0) continue;
-      if (dq[i] < lo_[i] - kBoxTolerance) {
-        const bool position = q_lo_[i] - q[i] >= -v_max_[i] * dt;
-        saturation_[i] = static_cast<signed char>(position ? Saturation::kLowerPosition : Saturation::kLowerVelocity);
-        b_[i] = lo_[i];
-      } else if (dq[i] > hi_[i] + kBoxTolerance) {
-        const bool position = q_hi_[i] - q[i] <= v_max_[i] * dt;
-        saturation_[i] = static_cast<signed char>(position ? Saturation::kUpperPosition : Saturation::kUpperVelocity);
-        b_[i] = hi_[i];
-      } else {
-        continue;
-      }
-      winv_eff_[i] = 0.0;
-      ++num_saturated_;
-      any = true;
-    }
-    if (!any) break;
+  // 3. Saturation: a primal active-set method (bounded-variable least squares) for
+  //    min F(δq) = |J δq − s e|² + λ |δq + s z₀|²_W  over the box,  z₀ = α Δt W⁻¹ ∂Hᵀ,
+  // whose unconstrained minimum is the (scaled) step of eq. (4), now in dq. Fixed joints sit
+  // at a bound (W⁻¹_ii = 0, step b_i); the iterate x stays inside the box: it moves towards
+  // the minimiser over the free joints until a joint blocks (which is then fixed), and a
+  // fixed joint whose multiplier says F decreases inside the box is released again.
+  bool inside = true;
+  for (int i = 0; i < n_; ++i)
+    if (dq[i] < lo_[i] - kBoxTolerance || dq[i] > hi_[i] + kBoxTolerance) inside = false;
+  if (!inside) {
+    const double tol = 1e-12;
     e_scaled_ = scale_ * e;
-    SolveFree(J, e_scaled_, dH_dq, scale_ * alpha, dq);
+    x_.setZero();  // feasible: q is inside its limits
+    bool converged = false;
+    for (int round = 0; round < 3 * n_ + 3; ++round) {
+      // Move from x towards the current minimiser (dq) as far as the box allows.
+      double tau = 1.0;
+      int block = -1;
+      for (int i = 0; i < n_; ++i) {
+        if (saturation_[i] != 0) continue;
+        const double d = dq[i] - x_[i];
+        double t = 1.0;
+        if (dq[i] > hi_[i] + kBoxTolerance && d > 0.0) t = (hi_[i] - x_[i]) / d;
+        if (dq[i] < lo_[i] - kBoxTolerance && d < 0.0) t = (lo_[i] - x_[i]) / d;
+        if (t < tau) tau = t, block = i;
+      }
+      tau = std::max(tau, 0.0);
+      bool changed = false;
+      if (block >= 0) {
+        for (int i = 0; i < n_; ++i) {
+          if (saturation_[i] != 0) continue;
+          x_[i] += tau * (dq[i] - x_[i]);
+          // Fix the blocking joint, and any other the move put on a bound it was heading past.
+          if (dq[i] > hi_[i] + kBoxTolerance && (i == block || x_[i] >= hi_[i] - kBoxTolerance)) {
+            const bool position = q_hi_[i] - q[i] <= v_max_[i] * dt;
+            saturation_[i] =
+                static_cast<signed char>(position ? Saturation::kUpperPosition : Saturation::kUpperVelocity);
+          } else if (dq[i] < lo_[i] - kBoxTolerance && (i == block || x_[i] <= lo_[i] + kBoxTolerance)) {
+            const bool position = q_lo_[i] - q[i] >= -v_max_[i] * dt;
+            saturation_[i] =
+                static_cast<signed char>(position ? Saturation::kLowerPosition : Saturation::kLowerVelocity);
+          } else {
+            continue;
+          }
+          b_[i] = x_[i] = saturation_[i] > 0 ? hi_[i] : lo_[i];
+          winv_eff_[i] = 0.0;
+          ++num_saturated_;
+          changed = true;
+        }
+      } else {
+        x_ = dq;  // the minimiser is inside the box: check the fixed joints' multipliers
+        if (num_saturated_ > 0) {
+          // ½ ∂F/∂δq_i = J_iᵀ (J x − s e) + λ (W_i b_i + s α Δt ∂H/∂q_i).
+          rhs_.noalias() = J * x_;
+          rhs_ -= e_scaled_;
+          int worst = -1;
+          double worst_g = tol;
+          for (int i = 0; i < n_; ++i) {
+            if (saturation_[i] == 0) continue;
+            const double g = J.col(i).dot(rhs_) + options_.damping * (b_[i] / winv_[i] + scale_ * alpha * dH_dq[i]);
+            const double wrong = saturation_[i] > 0 ? g : -g;  // > 0: F decreases moving back inside
+            if (wrong > worst_g) {
+              worst_g = wrong;
+              worst = i;
+            }
+          }
+          if (worst >= 0) {
+            saturation_[worst] = 0;
+            b_[worst] = 0.0;
+            winv_eff_[worst] = winv_[worst];
+            --num_saturated_;
+            changed = true;
+          }
+        }
+        if (!changed) {
+          converged = true;
+          break;
+        }
+      }
+      if (changed) SolveFree(J, e_scaled_, dH_dq, scale_ * alpha, dq);
+    }
+    if (!converged) ++num_clamped_;  // x is inside the box but not the minimiser
+    dq = x_;
   }
 
   // 4. Safety net.

@@ -124,7 +124,7 @@ class IkSolver {
   int n_ = 0, m_ = 0;
   Eigen::VectorXd winv_, q_lo_, q_hi_, v_max_;
   // workspace
-  Eigen::VectorXd winv_eff_, z_, b_, lo_, hi_, y_, rhs_, e_scaled_;
+  Eigen::VectorXd winv_eff_, z_, b_, lo_, hi_, y_, rhs_, e_scaled_, x_;
   Eigen::MatrixXd JW_, A_;
   Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt_;
   Eigen::Matrix<signed char, Eigen::Dynamic, 1> saturation_;

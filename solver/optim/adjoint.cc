@@ -7,7 +7,7 @@
 namespace motif::opt {
 namespace {
 
-constexpr double kDirectionalStep = 1e-5;
+constexpr double kDirectionalStep = 1e-6;
 
 struct Workspace {
   std::unique_ptr<Data> data;
@@ -41,6 +41,52 @@ void AddJdotTransposeTimes(const Controller& c, const LinkedObjects* links, Work
   out.noalias() += (s * norm / (2.0 * h)) * (ws.Jp.transpose() * w);
 }
 
+// One IK step's vector–Jacobian product (header formula) for the seed Λ: adds (∂δq/∂q_t)ᵀ Λ to
+// ws.mu and K·e_scale·(∂Err/∂r)ᵀ b to column t+1 of ws.dC_dr. The step is described by its
+// inverse metric Wd, Cholesky factor llt of A, y, δq, the factor e_scale on the task feedback,
+// the null-space rate alpha and (saturation, optional) the joints pinned at position bounds.
+void StepAdjoint(const Controller& c, const LinkedObjects* links, const RolloutResult& r, int t,
+                 const Eigen::Ref<const Eigen::MatrixXd>& J, const Eigen::VectorXd& Wd,
+                 const Eigen::LLT<Eigen::MatrixXd, Eigen::Lower>& llt, const Eigen::VectorXd& lam,
+                 const Eigen::VectorXd& y, const Eigen::VectorXd& dq, double e_scale, double alpha,
+                 const Eigen::Matrix<signed char, Eigen::Dynamic, 1>* saturation, Workspace& ws) {
+  const int n = r.nq, m = r.m;
+  const double K = c.options().feedback_gain;
+  const auto& tasks = c.tasks();
+  ws.a = Wd.cwiseProduct(lam);
+  ws.b.noalias() = J * ws.a;
+  llt.solveInPlace(ws.b);
+  ws.tmp.noalias() = J.transpose() * ws.b;  // Jᵀ b
+  ws.c = Wd.cwiseProduct(ws.tmp);
+  ws.u = ws.a - ws.c;
+  // Joints pinned at a position bound: β_i = q_lim,i − q_i, so ∂β_i/∂q_i = −1.
+  if (saturation)
+    for (int i = 0; i < n; ++i) {
+      const int code = (*saturation)[i];
+      if (code == -1 || code == 1) ws.mu[i] -= lam[i] - ws.tmp[i];
+    }
+  // dJ terms: J̇(u)ᵀ y − J̇(δq)ᵀ b.
+  AddJdotTransposeTimes(c, links, ws, r.q.col(t), ws.u, y, 1.0, ws.mu);
+  AddJdotTransposeTimes(c, links, ws, r.q.col(t), dq, ws.b, -1.0, ws.mu);
+  // de terms, per task block: e = K Err(r_{t+1}, x_t).
+  ws.w.setZero(m);
+  for (std::size_t i = 0; i < tasks.size(); ++i) {
+    const int o = c.task_offset(static_cast<int>(i)), d = tasks[i]->dim();
+    ws.dE_dr.resize(d, d);
+    ws.dE_dx.resize(d, d);
+    tasks[i]->ErrorJacobians(r.reference.col(t + 1).segment(o, d), r.x.col(t).segment(o, d), ws.dE_dr, ws.dE_dx);
+    ws.dC_dr.col(t + 1).segment(o, d).noalias() += (K * e_scale) * (ws.dE_dr.transpose() * ws.b.segment(o, d));
+    ws.w.segment(o, d).noalias() = (K * e_scale) * (ws.dE_dx.transpose() * ws.b.segment(o, d));
+  }
+  ws.mu.noalias() += J.transpose() * ws.w;
+  // Null-space term: α ∇²H (c − a).
+  if (!c.secondary_costs().empty() && alpha > 0) {
+    ForwardKinematics(c.model(), *ws.data, r.q.col(t));
+    ws.tmp = alpha * (ws.c - ws.a);
+    for (const auto& cost : c.secondary_costs()) cost->AddHessianTimes(c.model(), *ws.data, ws.tmp, ws.mu);
+  }
+}
+
 void ReversePass(const Controller& c, const LinkedObjects* links, const RolloutResult& r, const Eigen::MatrixXd& G,
                  Eigen::MatrixXd* dC_dtargets, Workspace& ws, AdjointReport& report) {
   const Model& model = c.model();
@@ -59,76 +105,61 @@ void ReversePass(const Controller& c, const LinkedObjects* links, const RolloutR
   ws.xs.resize(m);
   ws.dC_dr.setZero(m, T + 1);
   report = AdjointReport{};
-  const double K = c.options().feedback_gain;
-  const double alpha0 = c.options().ik.null_space_gain * r.dt;
-  const auto& tasks = c.tasks();
+  const double alpha = c.options().ik.null_space_gain * r.dt;
+  const double lambda = c.options().ik.damping;
+  // The joint metric without saturation (for re-solving a scaled step's first, free solve).
+  Eigen::VectorXd w_full = Eigen::VectorXd::Ones(n);
+  if (c.options().ik.weights.size() == n) w_full = c.options().ik.weights.cwiseInverse();
+  Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt(m), llt0(m);
+  Eigen::MatrixXd A0(m, m), Lm(m, m);
+  Eigen::VectorXd y0(m), z0(n), rhs(m), lam0(n), dq_beta(n), beta_w(m);
 
   ws.lam = G.col(T);
   for (int t = T - 1; t >= 0; --t) {
     const auto J = r.J(t);
-    const Eigen::VectorXd& Wd = r.winv.col(t);  // effective W⁻¹ diagonal
+    const Eigen::VectorXd Wd = r.winv.col(t);  // effective W⁻¹ diagonal
     const double s = r.scale[t];
-    bool saturated = false;
-    for (int i = 0; i < n; ++i) saturated |= r.saturation(i, t) != 0;
+    const Eigen::Matrix<signed char, Eigen::Dynamic, 1> sat = r.saturation.col(t);
+    const bool saturated = (sat.array() != 0).any();
     const bool scaled = s < 1.0;
     report.scaled_steps += scaled;
     report.saturated_steps += saturated;
+    // Rebuild the step's factorisation from the record (lower factor L, A = L Lᵀ).
+    Lm = r.cholesky.middleCols(static_cast<Eigen::Index>(t) * m, m).triangularView<Eigen::Lower>();
+    llt.compute(Lm * Lm.transpose());
     ws.dq = r.q.col(t + 1) - r.q.col(t);
-    // The unscaled step δq⁰ and the adjoint seen by it (s depends on δq⁰_k, see the header).
-    ws.lam_eff = ws.lam;
-    double alpha = alpha0;
-    ws.y0 = r.y.col(t);
-    if (scaled && !saturated) {
-      ws.dq0 = ws.dq / s;
-      ws.y0 /= s;
-      const int k = r.scale_joint[t];
-      const double proj = ws.lam.dot(ws.dq0) / ws.dq0[k];
-      ws.lam_eff = s * ws.lam;
-      ws.lam_eff[k] -= s * proj;
-    } else {
-      if (scaled) {
-        ++report.unsupported_steps;
-        alpha *= s;
-      }
-      ws.dq0 = ws.dq;
-    }
-    // a, b, c, u.
-    ws.a = Wd.cwiseProduct(ws.lam_eff);
-    ws.b.noalias() = J * ws.a;
-    const auto L = r.L(t);
-    L.solveInPlace(ws.b);
-    L.transpose().solveInPlace(ws.b);
-    ws.tmp.noalias() = J.transpose() * ws.b;  // Jᵀ b
-    ws.c = Wd.cwiseProduct(ws.tmp);
-    ws.u = ws.a - ws.c;
     ws.mu.setZero(n);
-    // dJ terms: J̇(u)ᵀ y − J̇(δq)ᵀ b.
-    AddJdotTransposeTimes(c, links, ws, r.q.col(t), ws.u, ws.y0, 1.0, ws.mu);
-    AddJdotTransposeTimes(c, links, ws, r.q.col(t), ws.dq0, ws.b, -1.0, ws.mu);
-    // de terms, per task block: e = K Err(r_{t+1}, x_t).
-    ws.w.setZero(m);
-    for (std::size_t i = 0; i < tasks.size(); ++i) {
-      const int o = c.task_offset(static_cast<int>(i)), d = tasks[i]->dim();
-      ws.dE_dr.resize(d, d);
-      ws.dE_dx.resize(d, d);
-      tasks[i]->ErrorJacobians(r.reference.col(t + 1).segment(o, d), r.x.col(t).segment(o, d), ws.dE_dr, ws.dE_dx);
-      ws.dC_dr.col(t + 1).segment(o, d).noalias() += K * (ws.dE_dr.transpose() * ws.b.segment(o, d));
-      ws.w.segment(o, d).noalias() = K * (ws.dE_dx.transpose() * ws.b.segment(o, d));
-    }
-    ws.mu.noalias() += J.transpose() * ws.w;
-    // Null-space term: α ∇²H (c − a).
-    if (!c.secondary_costs().empty() && alpha > 0) {
-      ForwardKinematics(model, *ws.data, r.q.col(t));
-      ws.tmp = alpha * (ws.c - ws.a);
-      for (const auto& cost : c.secondary_costs()) cost->AddHessianTimes(model, *ws.data, ws.tmp, ws.mu);
-    }
-    // Joints pinned at a position bound: β_i = q_lim,i − q_i, so ∂β_i/∂q_i = −1.
-    if (saturated) {
-      ws.tmp.noalias() = J.transpose() * ws.b;
-      for (int i = 0; i < n; ++i) {
-        const int code = r.saturation(i, t);
-        if (code == -1 || code == 1) ws.mu[i] -= ws.lam_eff[i] - ws.tmp[i];
+    if (!scaled) {
+      StepAdjoint(c, links, r, t, J, Wd, llt, ws.lam, r.y.col(t), ws.dq, 1.0, alpha, saturated ? &sat : nullptr, ws);
+    } else {
+      // δq depends on s = v_max,k Δt / |δq⁰_k|, δq⁰ the first solve (all joints free).
+      const int k = r.scale_joint[t];
+      z0 = alpha * w_full.cwiseProduct(r.secondary_gradient.col(t));
+      A0.noalias() = J * w_full.asDiagonal() * J.transpose();
+      A0.diagonal().array() += lambda;
+      llt0.compute(A0);
+      rhs = r.error.col(t) * c.options().feedback_gain;
+      rhs.noalias() += J * z0;
+      y0 = llt0.solve(rhs);
+      ws.dq0.noalias() = w_full.cwiseProduct(J.transpose() * y0) - z0;
+      double sigma;  // Λᵀ ∂δq/∂s
+      if (!saturated) {
+        sigma = ws.lam.dot(ws.dq0);
+      } else {
+        ++report.scaled_and_saturated_steps;
+        // Fixed-s part: the saturated solve with feedback s·e and null-space rate s·α.
+        StepAdjoint(c, links, r, t, J, Wd, llt, ws.lam, r.y.col(t), ws.dq, s, s * alpha, &sat, ws);
+        // ∂δq/∂s = (δq − δq_β)/s with δq_β = β − W⁻¹_eff Jᵀ A⁻¹ J β, the saturated joints' part.
+        const Eigen::VectorXd& beta = r.saturated_step.col(t);
+        beta_w.noalias() = J * beta;
+        llt.solveInPlace(beta_w);
+        dq_beta = beta - Wd.cwiseProduct(J.transpose() * beta_w);
+        sigma = ws.lam.dot(ws.dq - dq_beta) / s;
       }
+      // ds = −(s/δq⁰_k) dδq⁰_k: seed the free solve; without saturation add s·Λ for δq = s δq⁰.
+      lam0 = saturated ? Eigen::VectorXd::Zero(n) : Eigen::VectorXd(s * ws.lam);
+      lam0[k] -= sigma * s / ws.dq0[k];
+      StepAdjoint(c, links, r, t, J, w_full, llt0, lam0, y0, ws.dq0, 1.0, alpha, nullptr, ws);
     }
     ws.lam += G.col(t) + ws.mu;
   }

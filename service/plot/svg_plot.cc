@@ -102,16 +102,16 @@ Axis MakeAxis(double lo, double hi, bool log, const std::optional<std::pair<doub
   }
   std::vector<double> t = NiceTicks(lo, hi, 5);
   a.step = t.size() > 1 ? t[1] - t[0] : 1.0;
+  a.lo = lo;
+  a.hi = hi > lo ? hi : lo + 1.0;
+  // Widen to the enclosing ticks only where that costs little room (≤ 8% of the span per side).
   if (!fixed) {
-    a.lo = t.front();
-    a.hi = t.back();
-    a.ticks = t;
-  } else {
-    a.lo = lo;
-    a.hi = hi > lo ? hi : lo + 1.0;
-    for (double v : t)
-      if (v >= a.lo - 1e-9 * a.step && v <= a.hi + 1e-9 * a.step) a.ticks.push_back(v);
+    const double span = a.hi - a.lo;
+    if (a.lo - t.front() <= 0.08 * span) a.lo = t.front();
+    if (t.back() - a.hi <= 0.08 * span) a.hi = t.back();
   }
+  for (double v : t)
+    if (v >= a.lo - 1e-9 * a.step && v <= a.hi + 1e-9 * a.step) a.ticks.push_back(v);
   return a;
 }
 
@@ -300,9 +300,38 @@ void RenderPanel(const Panel& p, double cx, double cy, double cw, double ch, int
     std::size_t longest = 0;
     for (const Entry& e : entries) longest = std::max(longest, e.label.size());
     const double row = 15, w = 34 + 6.2 * static_cast<double>(longest), h = 8 + row * entries.size();
-    const bool right = p.legend_position == Corner::kTopRight || p.legend_position == Corner::kBottomRight;
-    const bool top = p.legend_position == Corner::kTopRight || p.legend_position == Corner::kTopLeft;
-    const double lx = right ? px + pw - w - 6 : px + 6, ly = top ? py + 6 : py + ph - h - 6;
+    auto origin = [&](Corner corner, double& lx, double& ly) {
+      const bool right = corner == Corner::kTopRight || corner == Corner::kBottomRight;
+      const bool top = corner == Corner::kTopRight || corner == Corner::kTopLeft;
+      lx = right ? px + pw - w - 6 : px + 6;
+      ly = top ? py + 6 : py + ph - h - 6;
+    };
+    Corner corner = p.legend_position;
+    if (corner == Corner::kAuto) {
+      // Count the line points and band spans the legend box would hide in each corner.
+      std::size_t fewest = std::numeric_limits<std::size_t>::max();
+      for (Corner candidate : {Corner::kTopRight, Corner::kTopLeft, Corner::kBottomRight, Corner::kBottomLeft}) {
+        double lx = 0.0, ly = 0.0;
+        origin(candidate, lx, ly);
+        std::size_t hidden = 0;
+        for (const Line& l : p.lines)
+          for (std::size_t k = 0; k < l.x.size(); ++k) {
+            const double x = c.X(l.x[k]), y = c.Y(l.y[k]);
+            hidden += x >= lx && x <= lx + w && y >= ly && y <= ly + h;
+          }
+        for (const Band& b : p.bands)
+          for (std::size_t k = 0; k < b.x.size(); ++k) {
+            const double x = c.X(b.x[k]), y0 = c.Y(b.upper[k]), y1 = c.Y(b.lower[k]);
+            hidden += 3 * (x >= lx && x <= lx + w && std::max(y0, y1) >= ly && std::min(y0, y1) <= ly + h);
+          }
+        if (hidden < fewest) {
+          fewest = hidden;
+          corner = candidate;
+        }
+      }
+    }
+    double lx = 0.0, ly = 0.0;
+    origin(corner, lx, ly);
     out += "<rect x=\"" + Num(lx) + "\" y=\"" + Num(ly) + "\" width=\"" + Num(w) + "\" height=\"" + Num(h) +
            "\" fill=\"white\" fill-opacity=\"0.85\" stroke=\"#bbb\" stroke-width=\"1\"/>\n";
     for (std::size_t i = 0; i < entries.size(); ++i) {

@@ -15,7 +15,7 @@
 /// Colours are any SVG colour ("#1f77b4", "crimson"); an empty colour takes the next entry
 /// of Palette() for that panel (lines and bands count separately, so a band and a line with
 /// the same index match). Entries with a non-empty label appear in the legend, drawn in the
-/// panel's top-right corner (legend_position changes the corner).
+/// corner of the panel that hides the fewest data points (or the one legend_position names).
 ///
 /// Example:
 ///
@@ -24,8 +24,9 @@
 ///     fig.columns = 3;
 ///     motif::plot::Panel& p = fig.panels.emplace_back();
 ///     p.title = "x"; p.x_label = "normalised time"; p.y_label = "m";
-///     p.bands.push_back({t, lo, hi, "", 0.25, "μ ± 2σ"});
-///     p.lines.push_back({.x = t, .y = mu, .label = "μ"});
+///     p.bands.push_back({t, lo, hi, "", 0.25, "mu +/- 2 sigma"});   // x, lower, upper, colour, opacity, label
+///     motif::plot::Line& mean = p.lines.emplace_back();
+///     mean.x = t; mean.y = mu; mean.label = "mu";
 ///     motif::plot::WriteSvg(fig, "plot.svg");
 #include <optional>
 #include <string>
@@ -52,7 +53,8 @@ struct Band {
   std::string label;                    ///< legend text; empty: not in the legend
 };
 
-enum class Corner { kTopRight, kTopLeft, kBottomRight, kBottomLeft };
+/// Where the legend goes; kAuto picks the corner that covers the fewest drawn points.
+enum class Corner { kAuto, kTopRight, kTopLeft, kBottomRight, kBottomLeft };
 
 struct Panel {
   std::string title, x_label, y_label;
@@ -63,7 +65,7 @@ struct Panel {
   bool log_y = false;
   bool grid = true;                    ///< light grid lines at the ticks
   bool legend = true;
-  Corner legend_position = Corner::kTopRight;
+  Corner legend_position = Corner::kAuto;
 };
 
 struct Figure {

@@ -8,3 +8,5 @@ file(GLOB MOTIF_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.
 add_executable(motif ${MOTIF_CLI_SOURCES})
 target_link_libraries(motif PRIVATE motif_service motif_warnings)
 set_target_properties(motif PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+target_compile_definitions(motif_service PRIVATE MOTIF_SERVICE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+                                                 MOTIF_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")

@@ -28,7 +28,8 @@
 ///                 primitive mean (default 0.15 m, 0.5 rad; at least 3σ)
 ///   "solver":     {"name": backend (default "ipopt"), "max_iterations" (default 100),
 ///                  "time_limit" s (default 30), "tolerance" (default 1e-6),
-///                  "gradient": "adjoint" (default) | "finite-difference", "options": {…}}
+///                  "gradient": "adjoint" (default) | "finite-difference", "options": {…}: options of
+///                  the named backend, dropped when another backend is chosen (--solver)}
 ///   "seed":       integer, recorded in the result (the solve itself is deterministic)
 ///
 /// Result: see ResultToJson.

@@ -1,0 +1,104 @@
+// Optimiser benchmarks on the stack-with-obstacle request (service/requests/stack_obstacle.json):
+//   Solve/<backend>/stack_obstacle  one whole solve per iteration (median over repetitions)
+//   Rollout/stack_obstacle          one rollout with the per-step record (302 steps of 10 ms)
+//   Gradient/stack_obstacle         one cost+gradient evaluation (rollout, cost terms, reverse
+//                                   pass); counter gradient_over_rollout = its time / a
+//                                   rollout's (target ≤ 5; central differences would need
+//                                   2·K·d + 1 = 25 rollouts)
+//   CostValue/stack_obstacle        one cost evaluation (rollout + cost terms)
+#include "service/movement_request.h"
+#include "solver/optim/backend.h"
+
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <memory>
+
+namespace motif {
+namespace {
+
+std::string RequestPath() { return std::string(MOTIF_SOURCE_DIR_BENCH) + "/service/requests/stack_obstacle.json"; }
+
+std::unique_ptr<MovementSession> Session(const std::string& backend = "") {
+  MovementRequest r = LoadRequest(RequestPath());
+  if (!backend.empty()) {
+    if (backend != r.solver.name) r.solver.extra.clear();
+    r.solver.name = backend;
+  }
+  return BuildSession(r);
+}
+
+double RolloutSeconds(MovementSession& s, int reps) {
+  opt::MovementProblem& p = *s.problem;
+  Controller& c = *p.mutable_setup().controller;
+  RolloutResult r;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < reps; ++k) Rollout(c, p.setup().q_start, Eigen::VectorXd(), p.setup().rollout, &r);
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps;
+}
+
+void BM_Solve(benchmark::State& state, std::string backend) {
+  auto s = Session(backend);
+  const Eigen::VectorXd x0 = s->problem->initial();
+  opt::SolverOptions o = s->request.solver;
+  o.record_history = false;
+  double cost = 0, iterations = 0, evaluations = 0, converged = 0;
+  for (auto _ : state) {
+    const opt::SolveResult r = opt::Solve(*s->problem, x0, o);
+    cost = r.cost;
+    iterations = r.iterations;
+    evaluations = r.evaluations;
+    converged = r.status == opt::SolveStatus::kConverged;
+  }
+  state.counters["cost"] = cost;
+  state.counters["iterations"] = iterations;
+  state.counters["evaluations"] = evaluations;
+  state.counters["converged"] = converged;
+}
+
+void BM_Rollout(benchmark::State& state) {
+  auto s = Session();
+  opt::MovementProblem& p = *s->problem;
+  Controller& c = *p.mutable_setup().controller;
+  RolloutResult r;
+  for (auto _ : state) {
+    Rollout(c, p.setup().q_start, Eigen::VectorXd(), p.setup().rollout, &r);
+    benchmark::DoNotOptimize(r.q.data());
+  }
+  state.counters["steps"] = p.setup().rollout.steps;
+}
+
+void BM_Gradient(benchmark::State& state) {
+  auto s = Session();
+  const Eigen::VectorXd theta = s->problem->initial();
+  Eigen::VectorXd g;
+  for (auto _ : state) benchmark::DoNotOptimize(s->problem->Evaluate(theta, &g));
+  // Ratio measured here, interleaved, so both see the same machine load.
+  const int reps = 20;
+  const double rollout = RolloutSeconds(*s, reps);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < reps; ++k) s->problem->Evaluate(theta, &g);
+  const double gradient = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps;
+  state.counters["gradient_over_rollout"] = gradient / rollout;
+  state.counters["variables"] = static_cast<double>(theta.size());
+}
+
+void BM_CostValue(benchmark::State& state) {
+  auto s = Session();
+  const Eigen::VectorXd theta = s->problem->initial();
+  for (auto _ : state) benchmark::DoNotOptimize(s->problem->Evaluate(theta, nullptr));
+}
+
+const int kRegistered = [] {
+  for (const std::string& b : opt::BackendNames())
+    benchmark::RegisterBenchmark(("Solve/" + b + "/stack_obstacle").c_str(), BM_Solve, b)
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(3);
+  benchmark::RegisterBenchmark("Rollout/stack_obstacle", BM_Rollout)->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("Gradient/stack_obstacle", BM_Gradient)->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("CostValue/stack_obstacle", BM_CostValue)->Unit(benchmark::kMillisecond);
+  return 0;
+}();
+
+}  // namespace
+}  // namespace motif

@@ -14,11 +14,13 @@ namespace {
 constexpr double kLog2Pi = 1.8378770664093453;  // ln(2π)
 
 // Cholesky factor of a covariance; a matrix that is not numerically positive definite gets a
-// small multiple of its trace added until it is.
+// small multiple of its trace added until it is. Non-finite entries are a broken invariant.
 Eigen::LLT<Eigen::MatrixXd> Factor(const Eigen::MatrixXd& S) {
+  if (!S.allFinite()) throw std::logic_error("gmm: covariance with non-finite entries");
   Eigen::LLT<Eigen::MatrixXd> llt(S);
-  double jitter = 1e-12 * std::max(S.trace(), 1e-300);
-  while (llt.info() != Eigen::Success) {
+  double jitter = 1e-12 * std::max(std::abs(S.trace()), 1e-300);
+  for (int tries = 0; llt.info() != Eigen::Success; ++tries) {
+    if (tries > 40) throw std::logic_error("gmm: covariance is not positive semi-definite");
     llt.compute(S + jitter * Eigen::MatrixXd::Identity(S.rows(), S.cols()));
     jitter *= 10.0;
   }

@@ -436,15 +436,21 @@ std::unique_ptr<MovementSession> BuildSession(const MovementRequest& request) {
   return s;
 }
 
-double MinimumClearance(MovementSession& s, const Eigen::MatrixXd& Q) {
-  if (s.clearance_pairs.empty()) return std::numeric_limits<double>::infinity();
+std::vector<double> ClearanceTrajectory(MovementSession& s, const Eigen::MatrixXd& Q) {
+  std::vector<double> out(Q.cols(), std::numeric_limits<double>::infinity());
+  if (s.clearance_pairs.empty()) return out;
   Data data(*s.model);
   CollisionData cdata(*s.collision);
-  double m = std::numeric_limits<double>::infinity();
   for (int t = 0; t < Q.cols(); ++t) {
     ForwardKinematics(*s.model, data, Q.col(t));
-    m = std::min(m, MinimumDistance(*s.collision, data, cdata, s.clearance_pairs));
+    out[t] = MinimumDistance(*s.collision, data, cdata, s.clearance_pairs);
   }
+  return out;
+}
+
+double MinimumClearance(MovementSession& s, const Eigen::MatrixXd& Q) {
+  double m = std::numeric_limits<double>::infinity();
+  for (double d : ClearanceTrajectory(s, Q)) m = std::min(m, d);
   return m;
 }
 
@@ -481,15 +487,21 @@ json SolveRequest(MovementSession& s) {
   std::vector<std::string> joints;
   for (int i = 0; i < s.model->nq(); ++i) joints.push_back(s.model->coordinate(i).name);
   const int d = p.via_point_dim();
-  Eigen::MatrixXd mean(d, ro.steps + 1);
+  Eigen::MatrixXd mean(d, ro.steps + 1), stddev(d, ro.steps + 1);
   {
     Eigen::VectorXd mu(d);
     Eigen::MatrixXd sigma(d, d);
     for (int t = 0; t <= ro.steps; ++t) {
       s.imitation->statistics().At(ro.steps ? static_cast<double>(t) / ro.steps : 1.0, mu, sigma);
       mean.col(t) = mu;
+      stddev.col(t) = sigma.diagonal().cwiseSqrt();
     }
   }
+  auto finite_list = [](const std::vector<double>& v) {
+    json out = json::array();
+    for (double x : v) out.push_back(Finite(x));
+    return out;
+  };
   json result{
       {"name", s.request.name},
       {"status", opt::SolveStatusName(sr.status)},
@@ -504,7 +516,14 @@ json SolveRequest(MovementSession& s) {
         {"joints", joints},
         {"q", Matrix(ro.q, true)}}},
       {"task_trajectory",
-       {{"components", s.components}, {"x", Matrix(ro.x.topRows(d), true)}, {"mean", Matrix(mean, true)}}},
+       {{"components", s.components},
+        {"x", Matrix(ro.x.topRows(d), true)},
+        {"initial_x", Matrix(initial.rollout.x.topRows(d), true)},
+        {"mean", Matrix(mean, true)},
+        {"std", Matrix(stddev, true)}}},
+      {"clearance_trajectory",
+       {{"initial", finite_list(ClearanceTrajectory(s, initial.rollout.q))},
+        {"optimised", finite_list(ClearanceTrajectory(s, ro.q))}}},
       {"min_clearance", Finite(MinimumClearance(s, ro.q))},
       {"initial_min_clearance", Finite(initial_clearance)},
       {"clearance", s.request.clearance},

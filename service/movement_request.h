@@ -95,7 +95,9 @@ struct MovementSession {
 /// preparatory reach that does not reach (naming the residual), or bad sizes.
 std::unique_ptr<MovementSession> BuildSession(const MovementRequest& request);
 
-/// Minimum distance over the session's clearance pairs along a joint trajectory (+inf if none).
+/// Minimum distance over the session's clearance pairs along a joint trajectory (+inf if none),
+/// per state and overall.
+std::vector<double> ClearanceTrajectory(MovementSession& session, const Eigen::MatrixXd& Q);
 double MinimumClearance(MovementSession& session, const Eigen::MatrixXd& Q);
 
 /// Solves and returns the result JSON:
@@ -104,7 +106,9 @@ double MinimumClearance(MovementSession& session, const Eigen::MatrixXd& Q);
 ///    "initial_cost": {... same at the primitive-mean via-points},
 ///    "viapoints": {"times": [K], "components": [d names], "values": [[d] × K]},
 ///    "trajectory": {"t": [T+1], "joints": [names], "q": [[nq] × (T+1)]},
-///    "task_trajectory": {"components": [...], "x": [[d] × (T+1)], "mean": [[d] × (T+1)]},
+///    "task_trajectory": {"components": [...], "x": [[d] × (T+1)], "initial_x": [...],
+///                        "mean": [[d] × (T+1)], "std": [[d] × (T+1)]}  (μ_t, √diag Σ_t),
+///    "clearance_trajectory": {"initial": [T+1], "optimised": [T+1]} (null: no pairs),
 ///    "min_clearance", "clearance", "initial_min_clearance", "joint_limit_margin",
 ///    "stats": {"iterations", "evaluations", "gradient_evaluations", "wall_time_s"},
 ///    "history": [cost per iteration], "seed"}

@@ -2,6 +2,7 @@
 #include "model/error.h"
 #include "service/cli/command.h"
 #include "service/movement_request.h"
+#include "service/solve_plot.h"
 
 #include <cstdio>
 #include <fstream>
@@ -14,6 +15,7 @@ struct SolveOptions {
   std::string solver;
   std::string gradient;
   std::string output;
+  std::string plot;
   bool json = false;
 };
 
@@ -60,6 +62,10 @@ int RunSolve(const SolveOptions& o) {
     if (!out) throw InputError("--output: cannot write '" + o.output + "'");
     out << result.dump(1) << "\n";
   }
+  if (!o.plot.empty() && result.contains("trajectory")) {
+    WriteSolvePlot(result, o.plot);
+    if (!o.json) std::printf("plot      %s\n", o.plot.c_str());
+  }
   if (o.json)
     std::printf("%s\n", result.dump().c_str());
   else if (result.contains("cost"))
@@ -73,6 +79,7 @@ Runner Setup(CLI::App& app) {
   app.add_option("--solver", o->solver, "backend: ipopt, slsqp, mma, lbfgs, bobyqa, cobyla (overrides the request)");
   app.add_option("--gradient", o->gradient, "adjoint or finite-difference (overrides the request)");
   app.add_option("-o,--output", o->output, "also write the result JSON to this file");
+  app.add_option("--plot", o->plot, "also write an SVG: task trajectories in the mu +/- 2 sigma tube, clearance, cost per iteration");
   app.add_flag("--json", o->json, "print the result JSON (status, message, cost, viapoints, trajectory, ...)");
   app.footer("Exit status: 0 converged, 1 another solver status, 2 invalid input.");
   return [o] { return RunSolve(*o); };

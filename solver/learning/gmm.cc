@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <limits>
 #include <map>
 #include <stdexcept>
 
@@ -204,9 +205,20 @@ std::vector<int> KMeans(const Eigen::MatrixXd& zt, int K, int iterations, std::m
   std::vector<int> label(n, 0);
   for (int it = 0; it <= iterations; ++it) {
     bool changed = false;
+    const int d = static_cast<int>(zt.rows());
     for (int i = 0; i < n; ++i) {
+      const double* x = zt.data() + static_cast<std::ptrdiff_t>(i) * d;
       int best = 0;
-      (centres.colwise() - zt.col(i)).colwise().squaredNorm().minCoeff(&best);
+      double best_d2 = std::numeric_limits<double>::infinity();
+      for (int k = 0; k < K; ++k) {
+        const double* c = centres.data() + static_cast<std::ptrdiff_t>(k) * d;
+        double d2 = 0.0;
+        for (int a = 0; a < d; ++a) d2 += (x[a] - c[a]) * (x[a] - c[a]);
+        if (d2 < best_d2) {
+          best_d2 = d2;
+          best = k;
+        }
+      }
       changed |= best != label[i];
       label[i] = best;
     }

@@ -77,7 +77,7 @@ struct GmmSelection {
 /// and then bisecting the gaps next to the best K until its neighbours are tried; the winner
 /// is refitted with options.max_iterations. About 2·log₁.₅(max/min) fits instead of max − min.
 GmmSelection SelectGmm(const Eigen::MatrixXd& data, int min_components, int max_components,
-                       const GmmOptions& options = {}, int search_iterations = 40);
+                       const GmmOptions& options = {}, int search_iterations = 25);
 
 /// log p(x) of each row of `data` (n×D) → size n.
 Eigen::VectorXd LogDensity(const Gmm& gmm, const Eigen::MatrixXd& data);

@@ -74,8 +74,11 @@ TEST_P(AdjointGradient, MatchesCentralDifferences) {
                 request.name.c_str(), trial, clearance, g.norm(), err);
   }
   const auto breakdown = p.Breakdown(base);
-  for (const auto& [name, value] : breakdown)
-    if (name == "collision" && request.name == "stack_obstacle") EXPECT_GT(value, 0.0) << "collision term inactive";
+  for (const auto& [name, value] : breakdown) {
+    if (name == "collision" && request.name == "stack_obstacle") {
+      EXPECT_GT(value, 0.0) << "collision term inactive";
+    }
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Requests, AdjointGradient, ::testing::ValuesIn(Requests()), [](const auto& param_info) {

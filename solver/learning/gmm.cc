@@ -212,10 +212,10 @@ std::vector<int> KMeans(const Eigen::MatrixXd& zt, int K, int iterations, std::m
       double best_d2 = std::numeric_limits<double>::infinity();
       for (int k = 0; k < K; ++k) {
         const double* c = centres.data() + static_cast<std::ptrdiff_t>(k) * d;
-        double d2 = 0.0;
-        for (int a = 0; a < d; ++a) d2 += (x[a] - c[a]) * (x[a] - c[a]);
-        if (d2 < best_d2) {
-          best_d2 = d2;
+        double dist2 = 0.0;
+        for (int a = 0; a < d; ++a) dist2 += (x[a] - c[a]) * (x[a] - c[a]);
+        if (dist2 < best_d2) {
+          best_d2 = dist2;
           best = k;
         }
       }

@@ -23,13 +23,17 @@
 ///     whole step (task and null-space parts) is scaled by s = min_k v_max,k Δt / |δq_k| < 1,
 ///     so the tasks keep their direction and only slow down (the attractor reference runs
 ///     ahead; the feedback catches up later).
-///  3. Saturation: joints whose step still leaves the box are fixed at the box bound b_i, their
-///     column is removed from the weighting (W⁻¹_ii = 0) and the step is solved again for
-///     the remaining joints with the task feedback s·e − J b (the saturated joints' motion is
-///     accounted for). Repeated until no free joint leaves the box (at most nq rounds), so the
-///     other joints take over the saturated ones' share of the task.
-///  4. A final clamp into the box, a safety net that is inactive unless rounding or the
-///     round limit leaves something outside.
+///  3. Saturation: if the scaled step still leaves the box (only near a position limit, or when
+///     the re-solve below hands motion to a joint at its speed limit), the step solves
+///         min F(δq) = |J δq − s e|² + λ |δq + s z|²_W   over the box
+///     (F's unconstrained minimiser is exactly the scaled eq. (4) step) by a primal active-set
+///     method (bounded-variable least squares): joints that block are fixed at their bound b_i,
+///     their column is removed from the weighting (W⁻¹_ii = 0) and the others are solved again
+///     with the feedback s·e − J b, so the other joints take over the blocked joints' share of
+///     the task; a fixed joint whose multiplier shows that F decreases by moving it back inside
+///     is released. The iterate never leaves the box; at most 3 nq + 3 rounds.
+///  4. A final clamp into the box, a safety net that is inactive unless rounding leaves
+///     something outside (num_clamped counts it, and the round limit being hit).
 /// q must be inside its limits on entry (Solve throws InputError otherwise, with 1e-9 slack).
 ///
 /// For backpropagation through a rollout, everything of the last Solve is exposed: the Cholesky
@@ -100,7 +104,8 @@ class IkSolver {
   const Eigen::Matrix<signed char, Eigen::Dynamic, 1>& saturation() const { return saturation_; }
   const Eigen::VectorXd& saturated_step() const { return b_; }
   int num_saturated() const { return num_saturated_; }
-  /// Joints moved by the final clamp (should be 0).
+  /// Joints moved by the final clamp, plus 1 if the active set hit its round limit (both 0
+  /// in normal operation).
   int num_clamped() const { return num_clamped_; }
   /// Lower and upper bound of every step component (the box in the header).
   const Eigen::VectorXd& step_lower() const { return lo_; }

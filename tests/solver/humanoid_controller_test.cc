@@ -147,7 +147,8 @@ ReachStats Reach(bool randomise_base, int trials, double movement_time, std::uin
 
 TEST(HumanoidReaching, RandomReachableTargets) {
   // Upper body (torso, head, both arms, grippers) random within limits; base at the start.
-  // Measured when this was written: 199 / 200 with this seed; 1980 / 2000 over seeds 11-20.
+  // Measured when this was written: 199 / 200 with this seed; 1981 / 2000 (99.05 %) over seeds
+  // 11-20, 195 to 200 per seed: a local controller without planning sits right at 99 %.
   const ReachStats s = Reach(false, 200, 5.0, 20100918);
   RecordProperty("reach_rate", std::to_string(static_cast<double>(s.reached) / s.trials));
   EXPECT_GE(s.reached, 198);  // >= 99 %
@@ -157,7 +158,7 @@ TEST(HumanoidReaching, RandomReachableTargetsWholeBody) {
   // The base's x, y (±2 m) and yaw (±π) random too: the hand target can be 2.8 m away and behind
   // the robot. A local controller (no planning) gets stuck on some of these — the base runs into
   // its ±2 m limit or turns the wrong way — so this only guards against regressions
-  // (197 / 200 when this was written).
+  // (197 / 200 with this seed when this was written; 1956 / 2000 over seeds 11-20, 190 to 198).
   const ReachStats s = Reach(true, 200, 8.0, 20100918);
   RecordProperty("reach_rate_whole_body", std::to_string(static_cast<double>(s.reached) / s.trials));
   EXPECT_GE(s.reached, 190);

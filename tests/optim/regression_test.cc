@@ -80,8 +80,9 @@ TEST_P(OptimisedCost, WithinBoundClearanceAndLimits) {
   const double total = r["cost"]["total"].get<double>();
   EXPECT_LE(total, g["bound"].get<double>()) << c.request << " / " << c.backend << " (golden " << g["total"] << ")";
   EXPECT_LT(total, r["initial_cost"]["total"].get<double>());
-  if (r["min_clearance"].is_number())
+  if (r["min_clearance"].is_number()) {
     EXPECT_GE(r["min_clearance"].get<double>(), request.clearance) << c.request << " / " << c.backend;
+  }
   EXPECT_GE(r["joint_limit_margin"].get<double>(), 0.0);
 }
 

@@ -50,7 +50,11 @@ struct ControllerSetup {
       q0[model.CoordinateIndex(std::string(side) + "_shoulder_pitch")] = -0.9;
       q0[model.CoordinateIndex(std::string(side) + "_elbow")] = -0.9;
     }
-    const CollisionModel cmodel(model);
+    // The reactive controller needs distances to a micrometre, not the 1e-12 m that the
+    // finite-difference tests of the proximity gradient need (CollisionOptions default).
+    CollisionOptions copt;
+    copt.gjk_tolerance = 1e-6;
+    const CollisionModel cmodel(model, copt);
     PairFilter filter;
     filter.bodies = {"left_hand", "right_hand", "left_forearm", "right_forearm"};
     filter.others = {"table", "obstacle", "torso"};

@@ -56,6 +56,7 @@ INSTANTIATE_TEST_SUITE_P(Requests, CostsAtMean, ::testing::ValuesIn(Names()),
 struct Case {
   std::string request, backend;
 };
+void PrintTo(const Case& c, std::ostream* os) { *os << c.request << "/" << c.backend; }
 std::vector<Case> Cases() {
   std::vector<Case> out;
   for (const auto& r : Names())

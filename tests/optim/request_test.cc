@@ -1,0 +1,131 @@
+// Bad requests: `motif solve` answers status "invalid input" with a message that names the
+// field, and exits with status 2; a good request converges with exit status 0.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sys/wait.h>
+
+namespace {
+
+struct SolveRun {
+  int status = -1;
+  std::string out;
+};
+
+SolveRun Solve(const std::string& request_text, const std::string& extra_args = "") {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("motif_request_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  static int counter = 0;
+  const std::filesystem::path file = dir / ("request" + std::to_string(counter++) + ".json");
+  std::ofstream(file) << request_text;
+  const std::string cmd = std::string(MOTIF_EXE) + " solve " + file.string() + " --json " + extra_args + " 2>/dev/null";
+  SolveRun r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p)) r.out += buf.data();
+  const int s = ::pclose(p);
+  r.status = WIFEXITED(s) ? WEXITSTATUS(s) : -1;
+  return r;
+}
+
+// A valid request (absolute paths) with one field replaced or added.
+std::string Request(const std::string& key = "", const std::string& value = "") {
+  nlohmann::json j = nlohmann::json::parse(
+      std::ifstream(std::string(MOTIF_SOURCE_DIR) + "/service/requests/stack_left.json"));
+  j["scene"] = std::string(MOTIF_SOURCE_DIR) + "/model/assets/scenes/stack_left.json";
+  j["primitive"] = std::string(MOTIF_SOURCE_DIR) + "/service/requests/stack.primitive.json";
+  std::string text = j.dump();
+  if (!key.empty()) {
+    text.pop_back();  // remove the closing brace, append the field raw (it may be invalid JSON)
+    text += ", \"" + key + "\": " + value + "}";
+  }
+  return text;
+}
+
+void ExpectInvalid(const SolveRun& r, const std::string& must_mention) {
+  EXPECT_EQ(r.status, 2) << r.out;
+  nlohmann::json j;
+  ASSERT_NO_THROW(j = nlohmann::json::parse(r.out)) << r.out;
+  EXPECT_EQ(j["status"], "invalid input");
+  EXPECT_NE(j["message"].get<std::string>().find(must_mention), std::string::npos)
+      << "message '" << j["message"].get<std::string>() << "' should name '" << must_mention << "'";
+}
+
+TEST(Request, UnknownFieldIsNamed) { ExpectInvalid(Solve(Request("weightz", "{}")), "weightz"); }
+
+TEST(Request, WrongTypeIsNamed) {
+  nlohmann::json j = nlohmann::json::parse(Request());
+  j["weights"]["collision"] = "high";
+  ExpectInvalid(Solve(j.dump()), "collision");
+}
+
+TEST(Request, NaNIsRejectedWithTheFileNamed) {
+  // JSON has no NaN; the parser's error names the file and the position.
+  const SolveRun r = Solve(Request("dt", "NaN"));
+  ExpectInvalid(r, "malformed JSON");
+}
+
+TEST(Request, UnknownSolverJointAndBodyAreNamed) {
+  nlohmann::json j = nlohmann::json::parse(Request());
+  j["solver"]["name"] = "snopt";
+  ExpectInvalid(Solve(j.dump()), "snopt");
+  j = nlohmann::json::parse(Request());
+  j["q0"] = {{"left_knee", 0.3}};
+  ExpectInvalid(Solve(j.dump()), "left_knee");
+  j = nlohmann::json::parse(Request());
+  j["hand"] = "third_hand";
+  ExpectInvalid(Solve(j.dump()), "third_hand");
+  j = nlohmann::json::parse(Request());
+  j["attach"] = {{"no_such_cup", "left_grasp"}};
+  ExpectInvalid(Solve(j.dump()), "no_such_cup");
+}
+
+TEST(Request, OutOfRangeValuesAreNamed) {
+  nlohmann::json j = nlohmann::json::parse(Request());
+  j["viapoints"] = 0;
+  ExpectInvalid(Solve(j.dump()), "viapoints");
+  j = nlohmann::json::parse(Request());
+  j["dt"] = -0.01;
+  ExpectInvalid(Solve(j.dump()), "dt");
+  j = nlohmann::json::parse(Request());
+  j["q0"] = {{"left_elbow", 5.0}};
+  ExpectInvalid(Solve(j.dump()), "left_elbow");
+}
+
+TEST(Request, MissingFilesAndFieldsAreNamed) {
+  nlohmann::json j = nlohmann::json::parse(Request());
+  j.erase("primitive");
+  ExpectInvalid(Solve(j.dump()), "primitive");
+  j = nlohmann::json::parse(Request());
+  j["scene"] = "/nonexistent/scene.json";
+  ExpectInvalid(Solve(j.dump()), "/nonexistent/scene.json");
+}
+
+TEST(Request, GoodRequestConvergesWithExitZero) {
+  const SolveRun r = Solve(Request(), "--solver lbfgs");
+  EXPECT_EQ(r.status, 0) << r.out.substr(0, 300);
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["status"], "converged");
+  for (const char* field : {"message", "cost", "viapoints", "trajectory", "task_trajectory", "min_clearance",
+                            "joint_limit_margin", "stats"})
+    EXPECT_TRUE(j.contains(field)) << field;
+  for (const char* field : {"iterations", "evaluations", "gradient_evaluations", "wall_time_s"})
+    EXPECT_TRUE(j["stats"].contains(field)) << field;
+  for (const char* term : {"total", "imitation", "collision", "joint_limits", "final_target", "smoothness"})
+    EXPECT_TRUE(j["cost"].contains(term)) << term;
+}
+
+TEST(Request, IterationLimitExitsWithOne) {
+  nlohmann::json j = nlohmann::json::parse(Request());
+  j["solver"]["max_iterations"] = 2;
+  const SolveRun r = Solve(j.dump());
+  EXPECT_EQ(r.status, 1) << r.out.substr(0, 300);
+  EXPECT_EQ(nlohmann::json::parse(r.out)["status"], "iteration limit");
+}
+
+}  // namespace

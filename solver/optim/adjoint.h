@@ -19,8 +19,11 @@
 /// Limits: a joint saturated in a step (ik.h) is fixed there (W⁻¹_ii = 0) at its bound β_i,
 /// which is constant for a velocity bound and β_i = q_lim,i − q_i for a position bound; both
 /// are differentiated exactly. A velocity-scaled step δq = s δq⁰ with s = v_max,k Δt / |δq⁰_k|
-/// is differentiated through s as well. A step that is both scaled and saturated is not
-/// supported: the gradient is then flagged (AdjointReport::unsupported_steps > 0).
+/// (δq⁰ the first solve with all joints free) is differentiated through s as well, also when
+/// joints then saturate: the saturated re-solve uses s·e and s·α, its derivative in s is
+/// (δq − δq_β)/s, and the free solve is re-factorised from the recorded J, ∇H and e to carry
+/// ds back. Only the switches themselves (a joint starting or stopping to saturate, the
+/// scaling joint changing) have no derivative.
 ///
 /// How J̇(v) is computed: by central differences of the stacked task Jacobian along v,
 /// (J(q + h v̂) − J(q − h v̂)) |v| / 2h with v̂ = v/|v| and h = 1e-6 (rad or m): truncation

@@ -21,10 +21,7 @@ std::string RequestPath() { return std::string(MOTIF_SOURCE_DIR_BENCH) + "/servi
 
 std::unique_ptr<MovementSession> Session(const std::string& backend = "") {
   MovementRequest r = LoadRequest(RequestPath());
-  if (!backend.empty()) {
-    if (backend != r.solver.name) r.solver.extra.clear();
-    r.solver.name = backend;
-  }
+  if (!backend.empty()) UseBackend(r, backend);
   return BuildSession(r);
 }
 

@@ -263,6 +263,12 @@ MovementRequest ParseRequest(const json& j, const std::string& source, const std
   return r;
 }
 
+void UseBackend(MovementRequest& request, const std::string& name) {
+  const std::string canonical = opt::CanonicalBackendName(name);
+  if (canonical != request.solver.name) request.solver.extra.clear();
+  request.solver.name = canonical;
+}
+
 MovementRequest LoadRequest(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw InputError("cannot open request file '" + path + "'");

@@ -76,6 +76,10 @@ struct MovementRequest {
 MovementRequest ParseRequest(const nlohmann::json& j, const std::string& source, const std::string& base_dir);
 MovementRequest LoadRequest(const std::string& path);
 
+/// Switches the request to backend `name` (or alias; InputError if unknown). The request's
+/// backend options belong to the backend it named, so they are dropped on a switch.
+void UseBackend(MovementRequest& request, const std::string& name);
+
 /// Everything built from a request: the model with the scene and body schema applied, the
 /// controller with tasks and via-points, the collision model, the problem.
 struct MovementSession {

@@ -22,6 +22,13 @@ std::vector<std::string> ShippedRequests() {
 
 std::string GoldenPath() { return std::string(MOTIF_SOURCE_ROOT) + "/tests/data/golden/movement_costs.json"; }
 
+MovementRequest RegressionRequest(const std::string& request_path, const std::string& backend) {
+  MovementRequest request = LoadRequest(request_path);
+  UseBackend(request, backend);
+  if (opt::IsDerivativeFree(backend)) request.solver.max_iterations = 400;
+  return request;
+}
+
 nlohmann::json RegressionEntry(const std::string& request_path, const std::vector<std::string>& backends,
                                bool verbose) {
   nlohmann::json entry;
@@ -32,12 +39,7 @@ nlohmann::json RegressionEntry(const std::string& request_path, const std::vecto
     entry["costs_at_mean"] = costs;
   }
   for (const std::string& b : backends) {
-    MovementRequest request = LoadRequest(request_path);
-    // Backend options are the named backend's own (Ipopt's names mean nothing to NLopt).
-    if (opt::CanonicalBackendName(b) != request.solver.name) request.solver.extra.clear();
-    request.solver.name = opt::CanonicalBackendName(b);
-    if (opt::IsDerivativeFree(b)) request.solver.max_iterations = 400;
-    auto session = BuildSession(request);
+    auto session = BuildSession(RegressionRequest(request_path, b));
     const nlohmann::json r = SolveRequest(*session);
     const double total = r["cost"]["total"].get<double>();
     entry["backends"][b] = {{"status", r["status"]},

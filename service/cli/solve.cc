@@ -40,12 +40,7 @@ int RunSolve(const SolveOptions& o) {
   nlohmann::json result;
   try {
     MovementRequest request = LoadRequest(o.request);
-    if (!o.solver.empty()) {
-      const std::string name = opt::CanonicalBackendName(o.solver);
-      // The request's "options" belong to the backend it names.
-      if (name != request.solver.name) request.solver.extra.clear();
-      request.solver.name = name;
-    }
+    if (!o.solver.empty()) UseBackend(request, o.solver);
     if (!o.gradient.empty()) {
       if (o.gradient != "adjoint" && o.gradient != "finite-difference")
         throw InputError("--gradient: expected adjoint or finite-difference, got '" + o.gradient + "'");

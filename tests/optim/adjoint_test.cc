@@ -2,6 +2,7 @@
 // via-points, at the primitive mean and at a perturbed point: relative error ≤ 1e-5.
 #include "model/error.h"
 #include "service/movement_request.h"
+#include "service/regression.h"
 #include "solver/optim/adjoint.h"
 
 #include <gtest/gtest.h>
@@ -11,16 +12,6 @@
 
 namespace motif {
 namespace {
-
-std::vector<std::string> Requests() {
-  std::vector<std::string> out;
-  const std::string dir = std::string(MOTIF_SOURCE_DIR) + "/service/requests";
-  for (const auto& e : std::filesystem::directory_iterator(dir))
-    if (e.path().extension() == ".json" && e.path().string().find(".primitive.") == std::string::npos)
-      out.push_back(e.path().string());
-  std::sort(out.begin(), out.end());
-  return out;
-}
 
 class AdjointGradient : public ::testing::TestWithParam<std::string> {};
 
@@ -81,7 +72,7 @@ TEST_P(AdjointGradient, MatchesCentralDifferences) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Requests, AdjointGradient, ::testing::ValuesIn(Requests()), [](const auto& param_info) {
+INSTANTIATE_TEST_SUITE_P(Requests, AdjointGradient, ::testing::ValuesIn(ShippedRequests()), [](const auto& param_info) {
   return std::filesystem::path(param_info.param).stem().string();
 });
 

@@ -70,10 +70,7 @@ TEST_P(OptimisedCost, WithinBoundClearanceAndLimits) {
   const Case c = GetParam();
   ASSERT_TRUE(Golden()[c.request]["backends"].contains(c.backend)) << "run build/motif golden";
   const nlohmann::json& g = Golden()[c.request]["backends"][c.backend];
-  MovementRequest request = LoadRequest(RequestPath(c.request));
-  if (c.backend != request.solver.name) request.solver.extra.clear();
-  request.solver.name = c.backend;
-  if (opt::IsDerivativeFree(c.backend)) request.solver.max_iterations = 400;
+  const MovementRequest request = RegressionRequest(RequestPath(c.request), c.backend);
   auto session = BuildSession(request);
   const nlohmann::json r = SolveRequest(*session);
   ASSERT_NE(r["status"], "invalid input") << r["message"];

@@ -6,7 +6,7 @@
 #include "model/tasks.h"
 #include "solver/rollout.h"
 #include "solver/secondary_cost.h"
-#include "tests/solver/allocation_counter.h"
+#include "tests/support/allocation_counter.h"
 #include "tests/solver/test_models.h"
 
 #include <gtest/gtest.h>

@@ -11,7 +11,7 @@
 #include "solver/controller.h"
 #include "solver/rollout.h"
 #include "solver/secondary_cost.h"
-#include "tests/solver/allocation_counter.h"
+#include "tests/support/allocation_counter.h"
 #include "tests/solver/test_models.h"
 
 #include <gtest/gtest.h>

@@ -1,12 +1,12 @@
 // Body, point, rotational and centre-of-mass Jacobians against central finite differences of
-// forward kinematics (tests/robots/jacobian_checks.h), in seeded random configurations:
+// forward kinematics (tests/support/jacobian_checks.h), in seeded random configurations:
 // a small robot built with Model::AddBody (prismatic, continuous, branching, mimic joints,
 // carried and free objects), a URDF with mimic joints (coupled and as independent
 // coordinates), and the bundled humanoid. Baxter is in tests/robots/baxter_jacobian_test.cc.
 #include "model/error.h"
 #include "model/kinematics.h"
 #include "model/model.h"
-#include "robots/jacobian_checks.h"
+#include "support/jacobian_checks.h"
 
 #include <gtest/gtest.h>
 

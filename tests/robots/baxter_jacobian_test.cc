@@ -2,7 +2,7 @@
 // against central finite differences of forward kinematics, in seeded random configurations.
 #include "model/kinematics.h"
 #include "model/model.h"
-#include "robots/jacobian_checks.h"
+#include "support/jacobian_checks.h"
 
 #include <gtest/gtest.h>
 

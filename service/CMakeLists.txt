@@ -1,5 +1,6 @@
 # Library part of service/ (DDS, state chart, command implementations) ...
-file(GLOB MOTIF_SERVICE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc ${CMAKE_CURRENT_SOURCE_DIR}/plot/*.cc)
+file(GLOB MOTIF_SERVICE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc ${CMAKE_CURRENT_SOURCE_DIR}/plot/*.cc
+                               ${CMAKE_CURRENT_SOURCE_DIR}/dds/*.cc)
 add_library(motif_service STATIC ${MOTIF_SERVICE_SOURCES})
 target_link_libraries(motif_service PUBLIC motif_solver motif_sim motif_idl CycloneDDS::ddsc CLI11::CLI11
                                         Threads::Threads PRIVATE motif_warnings)

@@ -1,0 +1,115 @@
+#include "service/dds/worker.h"
+
+#include "model/error.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <unistd.h>
+
+namespace motif::dds {
+namespace {
+
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+bool WriteAll(int fd, const std::string& text) {
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = write(fd, text.data() + done, text.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+}  // namespace
+
+void RecheckResult(json& r) {
+  if (r.value("status", "") != "converged") return;
+  const double required = r.value("clearance", 0.0);
+  const double clearance = r["min_clearance"].is_number() ? r["min_clearance"].get<double>() : INFINITY;
+  const double margin = r["joint_limit_margin"].is_number() ? r["joint_limit_margin"].get<double>() : INFINITY;
+  std::string failed;
+  if (clearance < required)
+    failed = "clearance " + std::to_string(clearance) + " m along the path is below the required " +
+             std::to_string(required) + " m";
+  if (margin < 0) failed += std::string(failed.empty() ? "" : "; ") + "a joint limit is exceeded (margin " +
+                            std::to_string(margin) + ")";
+  if (failed.empty()) return;
+  r["status"] = "failed";
+  r["message"] = "re-check after convergence: " + failed;
+}
+
+json SolveJob(const PortableRequest& pr, const std::string& source, double deadline_in) {
+  const Clock::time_point t0 = Clock::now();
+  std::string name = source;
+  try {
+    MovementRequest r = Materialise(pr, source);
+    name = r.name;
+    // Ipopt's iteration lines on stdout are the progress the server reads.
+    if (r.solver.name == "ipopt" && !r.solver.extra.count("print_level")) r.solver.extra["print_level"] = "5";
+    std::unique_ptr<MovementSession> s;
+    if (deadline_in >= 0) {
+      s = BuildSession(r);
+      // Time around the solve: one detailed evaluation and a clearance pass before it, one
+      // evaluation and two passes after; measured here once.
+      const Clock::time_point e0 = Clock::now();
+      const auto eval = s->problem->EvaluateDetailed(s->problem->initial());
+      MinimumClearance(*s, eval.rollout.q);
+      const double around = 2.5 * Seconds(e0, Clock::now()) + 0.005;
+      const double left = deadline_in - Seconds(t0, Clock::now()) - around;
+      const double limit = std::max(left, 1e-3);
+      s->request.solver.time_limit =
+          s->request.solver.time_limit > 0 ? std::min(s->request.solver.time_limit, limit) : limit;
+    } else {
+      s = BuildSession(r);
+    }
+    json result = SolveRequest(*s);
+    RecheckResult(result);
+    return result;
+  } catch (const InputError& e) {
+    return InvalidResult(name, e.what());
+  } catch (const std::exception& e) {
+    return json{{"name", name}, {"status", "failed"}, {"message", std::string("internal error: ") + e.what()}};
+  }
+}
+
+int RunWorker(int in_fd, int out_fd) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
+  std::FILE* in = fdopen(in_fd, "r");
+  if (!in) return 3;
+  std::string line;
+  char buf[65536];
+  while (true) {
+    line.clear();
+    bool eof = true;
+    while (std::fgets(buf, sizeof buf, in)) {
+      eof = false;
+      line += buf;
+      if (!line.empty() && line.back() == '\n') break;
+    }
+    if (eof && line.empty()) return 0;
+    json job;
+    try {
+      job = json::parse(line);
+    } catch (const json::parse_error& e) {
+      std::fprintf(stderr, "motif serve --worker: malformed job line: %s\n", e.what());
+      return 3;
+    }
+    PortableRequest pr{job.at("request"), job.at("poses")};
+    const std::string id = job.at("id").get<std::string>();
+    const double deadline_in = job.contains("deadline_in") ? job["deadline_in"].get<double>() : -1.0;
+    json result = SolveJob(pr, "request '" + id + "'", deadline_in);
+    std::fflush(stdout);
+    if (!WriteAll(out_fd, json{{"id", id}, {"result", result}}.dump() + "\n")) return 3;
+  }
+}
+
+}  // namespace motif::dds

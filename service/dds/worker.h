@@ -1,0 +1,34 @@
+#pragma once
+/// Worker processes of `motif serve`. Ipopt 3.11.9 + MUMPS is not re-entrant, so each worker
+/// is its own process (`motif serve --worker`, started by the server with fork/exec) solving
+/// one request at a time.
+///
+/// Pipe protocol (one JSON object per line):
+///   server → worker, on the worker's stdin:
+///     {"id": request id, "request": PortableRequest.request, "poses": PortableRequest.poses,
+///      "deadline_in": s left until the request's deadline (absent: none)}
+///   worker → server, on fd 3:
+///     {"id": request id, "result": the result JSON (SolveRequest / InvalidResult)}
+///   worker stdout: Ipopt's iteration lines (print_level 5), which the server reads as
+///     progress (iteration, cost). NLopt backends print nothing: no intermediate progress.
+/// The worker exits when its stdin closes, and is killed with its server (PR_SET_PDEATHSIG).
+#include "service/dds/convert.h"
+
+#include <nlohmann/json.hpp>
+
+namespace motif::dds {
+
+/// The worker loop (reads jobs from `in_fd`, writes results to `out_fd`); returns 0 at EOF.
+int RunWorker(int in_fd, int out_fd);
+
+/// Solves one job in this process: Materialise, BuildSession, SolveRequest, and the re-check
+/// that a "converged" result keeps the requested clearance and the joint limits (otherwise
+/// status "failed" naming the check). `deadline_in` < 0: none; else the solver's time limit is
+/// cut so that the result is ready by then.
+nlohmann::json SolveJob(const PortableRequest& request, const std::string& source, double deadline_in);
+
+/// Re-checks a converged result (min clearance ≥ clearance, joint-limit margin ≥ 0); turns it
+/// into "failed" with a message saying which check failed. Other statuses are left alone.
+void RecheckResult(nlohmann::json& result);
+
+}  // namespace motif::dds

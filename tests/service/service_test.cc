@@ -1,0 +1,182 @@
+// The DDS service with real processes on loopback: `motif serve` and `motif request` against
+// `motif solve`, concurrency, cancel, deadlines, late readers, shutdown.
+#include "tests/service/support.h"
+
+#include <cmath>
+#include <cstdio>
+
+namespace motif::test {
+namespace {
+
+void ExpectSameSolution(const nlohmann::json& a, const nlohmann::json& b, const std::string& what) {
+  ASSERT_EQ(a.value("status", ""), b.value("status", "")) << what << ": " << a.value("message", "") << " / "
+                                                          << b.value("message", "");
+  ASSERT_TRUE(a.contains("viapoints") && b.contains("viapoints")) << what;
+  const auto& va = a["viapoints"]["values"];
+  const auto& vb = b["viapoints"]["values"];
+  ASSERT_EQ(va.size(), vb.size()) << what;
+  for (std::size_t k = 0; k < va.size(); ++k)
+    for (std::size_t i = 0; i < va[k].size(); ++i)
+      EXPECT_NEAR(va[k][i].get<double>(), vb[k][i].get<double>(), 1e-9) << what << " via-point " << k << "[" << i << "]";
+  for (const char* c : {"cost", "initial_cost"})
+    for (auto it = a[c].begin(); it != a[c].end(); ++it)
+      EXPECT_NEAR(it->get<double>(), b[c].value(it.key(), NAN), 1e-9 * std::max(1.0, std::abs(it->get<double>())))
+          << what << " " << c << "." << it.key();
+}
+
+// For each shipped request: `motif request` through `motif serve` gives what `motif solve` gives.
+TEST_F(ServiceTest, ShippedRequestsAsSolve) {
+  StartServer("s1", 2);
+  for (const std::string& path : ShippedRequests()) {
+    const std::string name = std::filesystem::path(path).stem().string();
+    const std::string solved = (dir_ / (name + ".solve.json")).string();
+    const std::string served = (dir_ / (name + ".serve.json")).string();
+    // Both at once: the server's worker and the in-process solve share the two cores.
+    const pid_t solve = Start({MOTIF_EXE, "solve", path, "--json", "-o", solved}, "/dev/null");
+    const pid_t request = Start({MOTIF_EXE, "request", path, "--json", "--timeout", "120", "--domain",
+                                 std::to_string(domain_), "-o", served},
+                                "/dev/null");
+    const int rs = Wait(solve, 180), rr = Wait(request, 180);
+    EXPECT_EQ(rs, rr) << name;
+    ASSERT_GE(rr, 0) << name;
+    ASSERT_NE(rr, 3) << name << ": no server answered";
+    ExpectSameSolution(ReadJson(solved), ReadJson(served), name);
+  }
+}
+
+// 5 client processes x 10 requests against one 2-worker server: every answer is its own.
+TEST_F(ServiceTest, FiveClientsTenRequestsEach) {
+  StartServer("s1", 2, {"--max-queue", "64"});
+  std::vector<pid_t> clients;
+  for (int c = 0; c < 5; ++c) {
+    std::string script;
+    for (int i = 0; i < 10; ++i) {
+      const std::string name = "c" + std::to_string(c) + "_r" + std::to_string(i);
+      const int K = 1 + (c + i) % 4;
+      const std::string req = WriteRequest(name, {{"name", name}, {"viapoints", K}, {"solver", {{"max_iterations", 2}}}});
+      script += std::string(MOTIF_EXE) + " request " + req + " --json --timeout 120 --domain " + std::to_string(domain_) +
+                " -o " + (dir_ / (name + ".out.json")).string() + " > /dev/null || echo fail " + name + "\n";
+    }
+    clients.push_back(Start({"/bin/sh", "-c", script}, (dir_ / ("client" + std::to_string(c) + ".txt")).string()));
+  }
+  for (pid_t p : clients) EXPECT_EQ(Wait(p, 300), 0);
+  int answered = 0;
+  for (int c = 0; c < 5; ++c)
+    for (int i = 0; i < 10; ++i) {
+      const std::string name = "c" + std::to_string(c) + "_r" + std::to_string(i);
+      const std::string out = (dir_ / (name + ".out.json")).string();
+      ASSERT_TRUE(std::filesystem::exists(out)) << name << " not answered";
+      const nlohmann::json r = ReadJson(out);
+      EXPECT_EQ(r.value("name", ""), name);
+      ASSERT_TRUE(r.contains("viapoints")) << name << ": " << r.dump().substr(0, 300);
+      EXPECT_EQ(static_cast<int>(r["viapoints"]["values"].size()), 1 + (c + i) % 4) << name;
+      EXPECT_LE(r["stats"]["iterations"].get<int>(), 2) << name;
+      ++answered;
+    }
+  EXPECT_EQ(answered, 50);
+}
+
+// No server on the domain: exit 3 within the timeout (plus start-up).
+TEST_F(ServiceTest, NoServerExitsThree) {
+  const std::string req = WriteRequest("lonely", {});
+  const Clock::time_point t0 = Clock::now();
+  const std::string err = (dir_ / "err.txt").string();
+  const pid_t p = Start({MOTIF_EXE, "request", req, "--timeout", "1", "--domain", std::to_string(domain_)}, "/dev/null", err);
+  EXPECT_EQ(Wait(p, 20), 3);
+  const double t = Since(t0);
+  std::printf("no server: exit 3 after %.3f s (timeout 1 s)\n", t);
+  EXPECT_LT(t, 3.0);
+  std::ifstream in(err);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("no server answered within 1 s"), std::string::npos) << text;
+}
+
+// Cancel ends a long solve within 100 ms with status cancelled.
+TEST_F(ServiceTest, CancelWithin100ms) {
+  StartServer("s1", 1);
+  dds::Client client(ClientOn(domain_));
+  ASSERT_EQ(client.WaitForServers(1, 20), 1);
+  std::atomic<int> progress{0};
+  const std::string id = client.Submit(LongRequest(), Progress([&](const dds::ProgressInfo& p) {
+                                                         if (p.iteration >= 1) ++progress;
+                                                       }));
+  const Clock::time_point t0 = Clock::now();
+  while (progress < 2 && Since(t0) < 30) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_GE(progress.load(), 2) << "no progress from the long solve";
+  const Clock::time_point tc = Clock::now();
+  client.Cancel(id);
+  const auto a = client.Wait(id, 5);
+  const double t = Since(tc);
+  ASSERT_TRUE(a.has_value());
+  EXPECT_EQ(a->result.value("status", ""), "cancelled");
+  std::printf("cancel: answered after %.1f ms (%d progress messages before)\n", t * 1e3, progress.load());
+  EXPECT_LT(t, 0.1);
+  // The server keeps serving: a small request right after.
+  const std::string id2 = client.Submit(SmallRequest());
+  const auto b = client.Wait(id2, 60);
+  ASSERT_TRUE(b.has_value());
+  EXPECT_TRUE(b->result.contains("viapoints")) << b->result.dump().substr(0, 300);
+}
+
+// A 0.2 s deadline on a longer solve: status time limit within 50 ms of the deadline, with
+// the best via-points so far.
+TEST_F(ServiceTest, DeadlineWithin50ms) {
+  StartServer("s1", 1);
+  dds::Client client(ClientOn(domain_));
+  ASSERT_EQ(client.WaitForServers(1, 20), 1);
+  // Warm the worker (page cache, first URDF load) so the deadline measures the solve.
+  ASSERT_TRUE(client.Wait(client.Submit(SmallRequest(1)), 60).has_value());
+  const Clock::time_point t0 = Clock::now();
+  const std::string id = client.Submit(LongRequest(), WithDeadline(0.2));
+  const auto a = client.Wait(id, 10);
+  const double t = Since(t0);
+  ASSERT_TRUE(a.has_value());
+  std::printf("deadline 0.2 s: answered after %.1f ms, status %s\n", t * 1e3, a->result.value("status", "").c_str());
+  EXPECT_EQ(a->result.value("status", ""), "time limit") << a->result.value("message", "");
+  EXPECT_TRUE(a->result.contains("viapoints"));
+  EXPECT_LT(std::abs(t - 0.2), 0.05);
+}
+
+// A client that starts after its result was published (same request id) still gets it, and
+// the server does not solve it again.
+TEST_F(ServiceTest, LateClientGetsItsResult) {
+  StartServer("s1", 1, {"-v"});
+  const std::string req = WriteRequest("late", {{"solver", {{"max_iterations", 2}}}});
+  const std::string first = (dir_ / "first.json").string(), second = (dir_ / "second.json").string();
+  const std::string dom = std::to_string(domain_);
+  const int r1 =
+      Wait(Start({MOTIF_EXE, "request", req, "--id", "late/1", "--domain", dom, "--timeout", "60", "-o", first}, "/dev/null"), 90);
+  ASSERT_TRUE(r1 == 0 || r1 == 1) << r1;
+  const Clock::time_point t0 = Clock::now();
+  const int rc = Wait(Start({MOTIF_EXE, "request", req, "--id", "late/1", "--domain", dom, "--timeout", "20", "-o", second},
+                            "/dev/null"),
+                      30);
+  std::printf("late client: answered in %.3f s (process start included)\n", Since(t0));
+  EXPECT_LE(rc, 1);
+  const nlohmann::json a = ReadJson(first), b = ReadJson(second);
+  EXPECT_EQ(a.dump(), b.dump());
+  std::ifstream log(dir_ / "s1.log");
+  const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  std::size_t solved = 0;
+  for (std::size_t p = text.find("late/1:"); p != std::string::npos; p = text.find("late/1:", p + 1)) ++solved;
+  EXPECT_EQ(solved, 1u) << "solved more than once:\n" << text;
+}
+
+// SIGTERM: the request in flight is answered, the server exits 0.
+TEST_F(ServiceTest, SigtermAnswersAndExitsZero) {
+  const pid_t server = StartServer("s1", 1);
+  dds::Client client(ClientOn(domain_));
+  ASSERT_EQ(client.WaitForServers(1, 20), 1);
+  std::atomic<int> progress{0};
+  const std::string id = client.Submit(LongRequest(), Progress([&](const dds::ProgressInfo&) { ++progress; }));
+  const Clock::time_point t0 = Clock::now();
+  while (progress < 1 && Since(t0) < 30) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  kill(server, SIGTERM);
+  const auto a = client.Wait(id, 10);
+  ASSERT_TRUE(a.has_value());
+  EXPECT_EQ(a->result.value("status", ""), "cancelled");
+  EXPECT_EQ(Wait(server, 10), 0);
+}
+
+}  // namespace
+}  // namespace motif::test

@@ -285,7 +285,7 @@ struct Server::Impl {
     }
   }
 
-  void Cancel(const std::string& id, const std::string& why) {
+  void Cancel(const std::string id, const std::string& why) {  // id by value: it may live in the job
     for (auto it = queue.begin(); it != queue.end(); ++it)
       if (it->id == id) {
         Answer(id, it->client_id, it->received, Header(it->name, "cancelled", why));

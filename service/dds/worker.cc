@@ -61,10 +61,17 @@ json SolveJob(const PortableRequest& pr, const std::string& source, double deadl
       // Time around the solve: one detailed evaluation and a clearance pass before it, one
       // evaluation and two passes after; measured here once.
       const Clock::time_point e0 = Clock::now();
-      const auto eval = s->problem->EvaluateDetailed(s->problem->initial());
-      MinimumClearance(*s, eval.rollout.q);
-      const double around = 2.5 * Seconds(e0, Clock::now()) + 0.005;
-      const double left = deadline_in - Seconds(t0, Clock::now()) - around;
+      const auto detailed = s->problem->EvaluateDetailed(s->problem->initial());
+      MinimumClearance(*s, detailed.rollout.q);
+      const double eval = Seconds(e0, Clock::now());
+      const double around = 2.5 * eval + 0.005;
+      // The backend checks its time limit once per iteration, so stop one iteration early:
+      // about 3 rollouts with the adjoint gradient, 2n + 2 with finite differences.
+      const double iteration = eval * (r.gradient == opt::GradientMode::kAdjoint
+                                           ? 3.0
+                                           : 2.0 * s->problem->num_variables() + 2.0);
+      // And 20 ms for the way back (pipe, conversions, DDS) to the client.
+      const double left = deadline_in - Seconds(t0, Clock::now()) - around - iteration - 0.02;
       const double limit = std::max(left, 1e-3);
       s->request.solver.time_limit =
           s->request.solver.time_limit > 0 ? std::min(s->request.solver.time_limit, limit) : limit;

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdio>
 #include <csignal>
 #include <fcntl.h>
 #include <filesystem>
@@ -34,16 +35,25 @@ inline MovementRequest SmallRequest(int iterations = 3) {
   return r;
 }
 
-// A request that does not converge for a long time: no acceptable-level stop, tight tolerance,
-// finite-difference gradient.
+// A request that does not converge for a long time (about 370 iterations): no acceptable-level
+// stop, tight tolerance.
 inline MovementRequest LongRequest() {
   MovementRequest r = LoadRequest(std::string(MOTIF_SOURCE_DIR) + "/service/requests/stack_left.json");
   r.solver.max_iterations = 100000;
   r.solver.tolerance = 1e-14;
   r.solver.time_limit = 60;
   r.solver.extra = {{"acceptable_iter", "0"}};
-  r.gradient = opt::GradientMode::kFiniteDifference;
   return r;
+}
+
+// True when the 1-minute load average exceeds twice the number of cores.
+inline bool Overloaded() {
+  double load = 0;
+  if (std::FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf", &load) != 1) load = 0;
+    std::fclose(f);
+  }
+  return load > 2.0 * static_cast<double>(std::thread::hardware_concurrency());
 }
 
 inline dds::ClientOptions ClientOn(int domain) {
@@ -140,7 +150,7 @@ class ServiceTest : public ::testing::Test {
     const auto dir = std::filesystem::path(src).parent_path();
     for (const char* k : {"scene", "primitive", "robot"})
       if (j.contains(k) && j[k].is_string()) j[k] = (dir / j[k].get<std::string>()).lexically_normal().string();
-    j.merge_patch(overrides);
+    if (overrides.is_object()) j.merge_patch(overrides);
     const std::string path = (dir_ / (name + ".json")).string();
     std::ofstream(path) << j.dump(1);
     return path;

@@ -577,9 +577,14 @@ MovementRequest Materialise(const PortableRequest& pr, const std::string& source
 }
 
 MovementRequest RequestFromIdl(const motif_MovementRequest& in, const Catalogue& cat) {
-  const PortableRequest pr = PortableFromIdl(in, cat);
+  return ValidateIdl(in, cat, nullptr);
+}
+
+MovementRequest ValidateIdl(const motif_MovementRequest& in, const Catalogue& cat, PortableRequest* portable) {
+  PortableRequest pr = PortableFromIdl(in, cat);
   const std::string src = "request '" + Str(in.request_id) + "'";
   MovementRequest r = Materialise(pr, src);
+  if (portable) *portable = std::move(pr);
   // Names the server can check without building a session.
   const std::string robot = Str(in.robot).empty() ? cat.default_robot : Str(in.robot);
   const auto mit = cat.models.find(robot);

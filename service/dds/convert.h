@@ -104,6 +104,8 @@ PortableRequest PortableFromIdl(const motif_MovementRequest& in, const Catalogue
 MovementRequest Materialise(const PortableRequest& portable, const std::string& source);
 /// Both: typed request → validated MovementRequest.
 MovementRequest RequestFromIdl(const motif_MovementRequest& in, const Catalogue& catalogue);
+/// The same, also handing out the PortableRequest it went through (for a worker process).
+MovementRequest ValidateIdl(const motif_MovementRequest& in, const Catalogue& catalogue, PortableRequest* portable);
 
 /// Result JSON (SolveRequest, InvalidResult, or a service status) → typed result.
 void ResultToIdl(const nlohmann::json& result, const std::string& request_id, const std::string& client_id,

@@ -248,8 +248,7 @@ struct Server::Impl {
         }
         Job job;
         try {
-          job.request = PortableFromIdl(in, o.catalogue);
-          const MovementRequest r = RequestFromIdl(in, o.catalogue);
+          const MovementRequest r = ValidateIdl(in, o.catalogue, &job.request);
           job.name = r.name;
         } catch (const InputError& e) {
           Answer(id, client, now, Header(name, "invalid input", e.what()));

@@ -2,6 +2,7 @@
 // validation that names the field. No DDS traffic: only the generated C types.
 #include "model/error.h"
 #include "service/dds/convert.h"
+#include "service/dds/worker.h"
 #include "service/regression.h"
 
 #include <gtest/gtest.h>
@@ -191,6 +192,25 @@ TEST(Convert, ResultRoundTripIsExact) {
   ResultToIdl(invalid, "t/5", "t", "server", 0.0, si.get());
   EXPECT_EQ(invalid.dump(), ResultFromIdl(*si).dump());
   EXPECT_EQ(si->status, motif_STATUS_INVALID_INPUT);
+}
+
+// "converged" is reported only when the clearance and the joint limits hold.
+TEST(Convert, RecheckBeforeConverged) {
+  nlohmann::json r{{"status", "converged"}, {"message", "ok"}, {"clearance", 0.02}, {"min_clearance", 0.03},
+                   {"joint_limit_margin", 0.01}};
+  RecheckResult(r);
+  EXPECT_EQ(r["status"], "converged");
+  r["min_clearance"] = 0.01;
+  RecheckResult(r);
+  EXPECT_EQ(r["status"], "failed");
+  EXPECT_NE(r["message"].get<std::string>().find("clearance"), std::string::npos);
+  r = {{"status", "converged"}, {"clearance", 0.02}, {"min_clearance", nullptr}, {"joint_limit_margin", -0.001}};
+  RecheckResult(r);
+  EXPECT_EQ(r["status"], "failed");
+  EXPECT_NE(r["message"].get<std::string>().find("joint limit"), std::string::npos);
+  r = {{"status", "iteration limit"}, {"clearance", 0.02}, {"min_clearance", 0.0}, {"joint_limit_margin", -1}};
+  RecheckResult(r);
+  EXPECT_EQ(r["status"], "iteration limit");
 }
 
 }  // namespace

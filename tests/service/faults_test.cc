@@ -185,5 +185,30 @@ TEST_F(ServiceTest, KilledServerMidSolveIsReplaced) {
   EXPECT_EQ(answer->result.value("status", ""), "iteration limit");
 }
 
+// kill -9 of the worker process solving a request: the server runs it again on a new worker.
+TEST_F(ServiceTest, KilledWorkerIsRunAgain) {
+  const pid_t server = StartServer("s1", 1);
+  dds::Client client(ClientOn(domain_));
+  ASSERT_EQ(client.WaitForServers(1, 20), 1);
+  MovementRequest r = LongRequest();
+  r.solver.max_iterations = 10;
+  std::atomic<int> progress{0};
+  const std::string id = client.Submit(r, Progress([&](const dds::ProgressInfo&) { ++progress; }));
+  const Clock::time_point t0 = Clock::now();
+  while (progress < 1 && Since(t0) < 30) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_GE(progress.load(), 1);
+  // The server's only child is its worker.
+  std::ifstream children("/proc/" + std::to_string(server) + "/task/" + std::to_string(server) + "/children");
+  pid_t worker = 0;
+  children >> worker;
+  ASSERT_GT(worker, 0);
+  kill(worker, SIGKILL);
+  const auto a = client.Wait(id, 60);
+  ASSERT_TRUE(a.has_value());
+  std::printf("killed worker %d mid-solve: answered %s after %.2f s\n", worker, a->result.value("status", "").c_str(),
+              Since(t0));
+  EXPECT_EQ(a->result.value("status", ""), "iteration limit") << a->result.value("message", "");
+}
+
 }  // namespace
 }  // namespace motif::test

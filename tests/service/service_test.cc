@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <mutex>
 
 namespace motif::test {
 namespace {
@@ -21,40 +22,52 @@ void ExpectSameSolution(const nlohmann::json& a, const nlohmann::json& b, const 
       EXPECT_NEAR(va[k][i].get<double>(), vb[k][i].get<double>(), 1e-9) << what << " via-point " << k << "[" << i << "]";
   for (const char* c : {"cost", "initial_cost"})
     for (auto it = a[c].begin(); it != a[c].end(); ++it)
-      EXPECT_NEAR(it->get<double>(), b[c].value(it.key(), NAN), 1e-9 * std::max(1.0, std::abs(it->get<double>())))
+      EXPECT_NEAR(it->get<double>(), b[c].value(it.key(), std::nan("")), 1e-9 * std::max(1.0, std::abs(it->get<double>())))
           << what << " " << c << "." << it.key();
 }
 
 // For each shipped request: `motif request` through `motif serve` gives what `motif solve` gives.
 TEST_F(ServiceTest, ShippedRequestsAsSolve) {
   StartServer("s1", 2);
+  struct Run {
+    std::string name, solved, served;
+    pid_t solve, request;
+  };
+  std::vector<Run> runs;
+  // All at once: the server's two workers and the in-process solves share the cores.
   for (const std::string& path : ShippedRequests()) {
-    const std::string name = std::filesystem::path(path).stem().string();
-    const std::string solved = (dir_ / (name + ".solve.json")).string();
-    const std::string served = (dir_ / (name + ".serve.json")).string();
-    // Both at once: the server's worker and the in-process solve share the two cores.
-    const pid_t solve = Start({MOTIF_EXE, "solve", path, "--json", "-o", solved}, "/dev/null");
-    const pid_t request = Start({MOTIF_EXE, "request", path, "--json", "--timeout", "120", "--domain",
-                                 std::to_string(domain_), "-o", served},
-                                "/dev/null");
-    const int rs = Wait(solve, 180), rr = Wait(request, 180);
-    EXPECT_EQ(rs, rr) << name;
-    ASSERT_GE(rr, 0) << name;
-    ASSERT_NE(rr, 3) << name << ": no server answered";
-    ExpectSameSolution(ReadJson(solved), ReadJson(served), name);
+    Run r;
+    r.name = std::filesystem::path(path).stem().string();
+    r.solved = (dir_ / (r.name + ".solve.json")).string();
+    r.served = (dir_ / (r.name + ".serve.json")).string();
+    r.solve = Start({MOTIF_EXE, "solve", path, "--json", "-o", r.solved}, "/dev/null");
+    r.request = Start({MOTIF_EXE, "request", path, "--json", "--timeout", "300", "--domain", std::to_string(domain_), "-o",
+                       r.served},
+                      "/dev/null");
+    runs.push_back(r);
+  }
+  for (const Run& r : runs) {
+    const int rs = Wait(r.solve, 400), rr = Wait(r.request, 400);
+    EXPECT_EQ(rs, rr) << r.name;
+    ASSERT_GE(rr, 0) << r.name;
+    ASSERT_NE(rr, 3) << r.name << ": no server answered";
+    ExpectSameSolution(ReadJson(r.solved), ReadJson(r.served), r.name);
   }
 }
 
 // 5 client processes x 10 requests against one 2-worker server: every answer is its own.
 TEST_F(ServiceTest, FiveClientsTenRequestsEach) {
   StartServer("s1", 2, {"--max-queue", "64"});
+  const nlohmann::json fast = FastStart();
   std::vector<pid_t> clients;
   for (int c = 0; c < 5; ++c) {
     std::string script;
     for (int i = 0; i < 10; ++i) {
       const std::string name = "c" + std::to_string(c) + "_r" + std::to_string(i);
       const int K = 1 + (c + i) % 4;
-      const std::string req = WriteRequest(name, {{"name", name}, {"viapoints", K}, {"solver", {{"max_iterations", 2}}}});
+      nlohmann::json o = fast;
+      o.merge_patch({{"name", name}, {"viapoints", K}, {"solver", {{"max_iterations", 2}}}});
+      const std::string req = WriteRequest(name, o);
       script += std::string(MOTIF_EXE) + " request " + req + " --json --timeout 120 --domain " + std::to_string(domain_) +
                 " -o " + (dir_ / (name + ".out.json")).string() + " > /dev/null || echo fail " + name + "\n";
     }
@@ -98,16 +111,25 @@ TEST_F(ServiceTest, CancelWithin100ms) {
   dds::Client client(ClientOn(domain_));
   ASSERT_EQ(client.WaitForServers(1, 20), 1);
   std::atomic<int> progress{0};
+  std::mutex m;
+  std::vector<double> elapsed;  // of each progress message
   const std::string id = client.Submit(LongRequest(), Progress([&](const dds::ProgressInfo& p) {
+                                                         std::lock_guard<std::mutex> lock(m);
+                                                         elapsed.push_back(p.elapsed);
                                                          if (p.iteration >= 1) ++progress;
                                                        }));
   const Clock::time_point t0 = Clock::now();
   while (progress < 2 && Since(t0) < 30) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  while (progress < 8 && Since(t0) < 30) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   ASSERT_GE(progress.load(), 2) << "no progress from the long solve";
   const Clock::time_point tc = Clock::now();
   client.Cancel(id);
   const auto a = client.Wait(id, 5);
   const double t = Since(tc);
+  // Progress at most 10 Hz: consecutive messages at least ~0.1 s apart on the server's clock.
+  std::lock_guard<std::mutex> lock(m);
+  for (std::size_t k = 1; k + 1 < elapsed.size(); ++k)
+    EXPECT_GE(elapsed[k] - elapsed[k - 1], 0.095) << "progress " << k;
   ASSERT_TRUE(a.has_value());
   EXPECT_EQ(a->result.value("status", ""), "cancelled");
   std::printf("cancel: answered after %.1f ms (%d progress messages before)\n", t * 1e3, progress.load());

@@ -78,6 +78,15 @@ inline dds::SubmitOptions WithDeadline(double s) {
   return o;
 }
 
+// Overrides that make stack_left cheap: the start of its preparatory reach given as q0 (no
+// reach to roll out) and a 0.5 s movement.
+inline nlohmann::json FastStart() {
+  auto s = BuildSession(SmallRequest());
+  nlohmann::json q0 = nlohmann::json::object();
+  for (int i = 0; i < s->model->nq(); ++i) q0[s->model->coordinate(i).name] = s->q_start[i];
+  return {{"q0", q0}, {"duration", 0.5}};
+}
+
 class ServiceTest : public ::testing::Test {
  protected:
   void SetUp() override {

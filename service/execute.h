@@ -1,0 +1,114 @@
+#pragma once
+/// Executing a movement request in the simulated world, in closed loop (`motif execute`).
+///
+/// Sequence (the paper's action sequence around one learnt primitive):
+///   1. start: the scene's q0, objects where the scene puts them, grippers open;
+///   2. preparatory reach (reach_duration; via-points at 0.35, 0.7 and 1 × reach_time): every
+///      carrying hand's grasp frame straight up to lift_height above the grasp height, then to
+///      the pre-grasp (pregrasp_distance back along the approach axis, pregrasp_lift up), then
+///      onto its object's grasp frame (position and orientation in the world); the targets are
+///      re-read from the simulated object every control step;
+///   3. grasp: body schema Attach(object, hand) and Bullet's fixed constraint at the same
+///      instant (sim/world.h), at the measured relative pose;
+///   4. the optimised movement: the request's tasks (L1 in L2, its axis or upright, gaze) with
+///      the given via-points, for the request's duration plus hold_time;
+///   5. release: Detach under the world and remove the constraint;
+///   6. retract: every hand retract_distance back along its approach axis and retract_lift up;
+///   7. settle (settle_time) with the servos holding, then the outcome is measured.
+/// The controller (attractor + IK, joint-limit avoidance in the null space; collision
+/// avoidance in the null space with the request's obstacle pairs and margin) steps every
+/// control_dt (default 10 ms, 100 Hz) from the measured joint state; the physics steps at
+/// 1 kHz in between. Every control step the poses of the objects not held by the robot are
+/// read back into the model, so tasks on L1/L2 follow an object that moves.
+///
+/// Contacts between the palm and fingers of a hand and the object that hand grasps are off in
+/// physics for the whole execution (the grasp is the fixed constraint; see sim/world.h).
+///
+/// Outcome JSON (ExecuteRequest):
+///   "name", "success" (bool), "status": "success" | "failed" | "invalid input", "message",
+///   "solve": {"source": "solved" | "result" | "primitive mean", "status", "wall_time_s"},
+///   "final_object_poses": {name: {"xyz": [3], "quat": [w, x, y, z]}},
+///   "placement_error_m": |L1 in L2 after settling − the primitive's final mean| (position rows),
+///   "tilt_deg": stack (no polar task): angle between L1's and L2's z axes; rotate (polar):
+///               angle between L1's axis in L2 and the primitive's final direction,
+///   "min_clearance_m": smallest Bullet distance between the robot or a carried object and the
+///               request's obstacles (role "obstacle" and the objects other than L1, L2 and the
+///               carried ones) over every control step (null: no obstacles),
+///   "unplanned_contacts": [{"t", "what": "contact" | "knocked_over", "a", "b"}]: robot or
+///               carried object touching an obstacle; an object other than L1 and the carried
+///               ones moved by more than knocked_distance or tilted by more than knocked_tilt_deg,
+///   "max_tracking_error_rad": largest |commanded − measured| joint value one control step
+///               after the command (rad or m; grippers excluded),
+///   "joint_limit_margin": smallest distance of a measured joint to its limit (rad or m),
+///   "reach_error_m": grasp-frame position error at the end of the reach,
+///   "sim_time_s", "wall_time_s", "real_time_factor" (sim / wall, execution only),
+///   "control_rate_hz", "physics_rate_hz", "phases": [{"name", "start", "end"}],
+///   "thresholds": {"placement_m", "tilt_deg"}.
+/// Success: placement ≤ 1 cm, tilt ≤ 5°, no unplanned contact, reach error ≤ 1 cm.
+///
+/// Record (ExecuteRequest with a record pointer; `motif execute --record FILE`), one JSON object:
+///   {"format": "motif-execution-record", "version": 1, "name",
+///    "joints": [nq names], "objects": [names],
+///    "control_dt": s, "physics_dt": s,
+///    "frames": [{"t": s, "phase": name, "q": [nq measured], "q_cmd": [nq commanded],
+///                "objects": [[x, y, z, qw, qx, qy, qz] per object, world frame],
+///                "clearance": m or null, "placement": m (L1 in L2 vs the primitive's final mean)}],
+///    "events": [{"t", "type": "begin" | "end", "a", "b", "kind"}       contacts (sim/world.h)
+///               {"t", "type": "grasp" | "release", "object", "hand"}],
+///    "phases": [{"name", "start", "end"}], "outcome": {... as above}}
+/// Frames are written every control step; poses in metres and unit quaternions.
+#include "service/movement_request.h"
+#include "sim/world.h"
+
+#include <nlohmann/json.hpp>
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace motif {
+
+/// An experimenter's push: at `time` (s from the start), `object` is moved by `offset` (world, m).
+struct Perturbation {
+  double time = 0.0;
+  std::string object;
+  Vec3 offset = Vec3::Zero();
+};
+
+struct ExecuteOptions {
+  double control_dt = 0.01;          ///< s, ≥ 1 ms, a multiple of the physics step, ≤ 10 ms
+  sim::WorldOptions world;
+  double reach_time = 2.3, reach_duration = 2.8;  ///< s: grasp via-point, end of the reach
+  double lift_height = 0.10;         ///< m above the grasp frame: first reach via-point
+  double pregrasp_distance = 0.12;   ///< m back along the approach axis: second via-point
+  double pregrasp_lift = 0.03;       ///< m up at the pre-grasp
+  double hold_time = 0.5;            ///< after the movement's duration, before release
+  double retract_distance = 0.10, retract_lift = 0.05, retract_duration = 1.0;
+  double settle_time = 1.0;
+  double placement_tolerance = 0.01; ///< m
+  double tilt_tolerance_deg = 5.0;
+  double reach_tolerance = 0.01;     ///< m
+  double knocked_distance = 0.02;    ///< m
+  double knocked_tilt_deg = 10.0;
+  bool null_space_collision = true;  ///< collision avoidance in the controller's null space
+  std::vector<Perturbation> perturbations;
+};
+
+/// Via-points (d × K, the session's components × via-points) from a result JSON's
+/// "viapoints"; InputError if components or count do not match the request.
+Eigen::MatrixXd ViaPointsFromResult(const MovementSession& session, const nlohmann::json& result);
+/// The primitive-mean via-points of a request (what the optimiser starts from).
+Eigen::MatrixXd MeanViaPoints(const MovementSession& session);
+
+/// Executes the request with the given via-points (d × K) and returns the outcome JSON
+/// (header comment). Builds its own session from the request. If `record` is not null it
+/// receives the record. InputError on bad via-points or options; a failed execution is an
+/// outcome with "success": false, never an exception.
+nlohmann::json ExecuteRequest(const MovementRequest& request, const Eigen::MatrixXd& via_points,
+                              const ExecuteOptions& options = {}, nlohmann::json* record = nullptr);
+
+/// Exit status of an outcome: 0 success, 1 failed, 2 invalid input.
+int ExecuteExitStatus(const nlohmann::json& outcome);
+
+}  // namespace motif

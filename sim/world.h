@@ -1,0 +1,166 @@
+#pragma once
+/// The physical world of the experiments: the robot and its scene in Bullet (double precision).
+///
+/// A World is built from a Model (robot bodies and scene-object bodies, model/model.h), the
+/// Scene it came from (roles: "object", "obstacle", "table") and a start configuration q:
+///
+/// - The robot is one btMultiBody with a fixed base at the model's root (the world frame W).
+///   Every robot body is a Bullet link, parents first; its joint becomes a revolute,
+///   prismatic or fixed Bullet joint (a planar base is the chain of prismatic/revolute joints
+///   the URDF gives). Bullet's link frame L of body B sits at B's centre of mass with the
+///   principal axes of B's inertia (identity when the inertia is diagonal in B):
+///   X_BL = (R_BL, c_B). Mass, inertia and collision shapes come from the URDF.
+/// - Bodies with (almost) no mass (< 1e-6 kg: the virtual planar-base links, grasp and camera
+///   frames) get WorldOptions::virtual_mass (default 0.01 kg) and an isotropic inertia of
+///   virtual_inertia (default 1e-5 kg m²), so the articulated-body algorithm stays regular.
+///   Their effect on the robot (≈ 49 kg) is below 0.1 %.
+/// - Every joint with limits has a btMultiBodyJointLimitConstraint; every moving joint a
+///   position servo (btMultiBodyJointMotor) whose impulse per step is bounded by the URDF
+///   effort × time step. Mimic joints get their own servo to multiplier·q_master + offset.
+/// - Every scene object is a btRigidBody (mass from the scene, inertia of its first shape),
+///   standing where the configuration puts it, all dynamic. A static floor plane lies at z = 0.
+/// - Shapes: box, sphere, cylinder, capsule as Bullet primitives, STL meshes as the convex hull
+///   of their vertices (other mesh formats are left out and listed by skipped_shapes()). The
+///   collision margin is 1 mm (Bullet's default of 4 cm would round the 1 cm fingers).
+/// - Contact: friction 0.8, restitution 0 for every body unless WorldOptions says otherwise;
+///   rolling friction 0. Gravity (0, 0, −9.81) m/s². Fixed step 1 ms (Step() advances exactly
+///   one time_step). The robot does not collide with itself (the controller keeps its links
+///   apart kinematically); it collides with every object and the floor.
+///
+/// Grasp(object, hand) adds a fixed constraint between the hand's link and the object at their
+/// current relative pose; Release removes it. Callers keep the Model's body schema in step
+/// (Attach/Detach, model/body_schema.h) at the same instant — sim/execute does.
+///
+/// Contacts are reported between named bodies ("left_finger_a", "cup_red", "floor"): a pair is
+/// in contact while a manifold point is closer than contact_distance (1 mm); it begins at the
+/// first such step and ends after end_delay (10 ms) without one (debounce against resting
+/// jitter); the end time is that of the first step without contact.
+///
+/// Headless; deterministic: the same inputs give bit-identical trajectories.
+#include "model/model.h"
+#include "model/scene.h"
+
+#include <Eigen/Core>
+
+#include <map>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace motif::sim {
+
+struct WorldOptions {
+  double time_step = 0.001;                  ///< s
+  Vec3 gravity{0.0, 0.0, -9.81};             ///< m/s²
+  double friction = 0.8;
+  double restitution = 0.0;
+  double virtual_mass = 0.01;                ///< kg, for bodies without mass
+  double virtual_inertia = 1e-5;             ///< kg m², isotropic, for bodies without mass
+  double collision_margin = 0.001;           ///< m
+  /// Servo: velocity command v* = v_cmd + servo_gain·(q_cmd − q)/time_step, bounded by the effort.
+  double servo_gain = 0.1;
+  int solver_iterations = 50;
+  double contact_distance = 0.001;           ///< m: closer is "in contact"
+  double end_delay = 0.010;                  ///< s without contact before a contact ends
+  bool floor = true;
+};
+
+/// What a collision body is, for contact kinds and queries.
+enum class Role { kRobot, kObject, kObstacle, kTable, kFloor };
+const char* RoleName(Role role);
+
+struct ContactEvent {
+  double time = 0.0;
+  bool begin = true;
+  std::string a, b;   ///< body names, robot body first, then by role (object, obstacle, table, floor)
+  std::string kind;   ///< "<role a>-<role b>", e.g. "robot-object", "object-table", "robot-obstacle"
+};
+
+class World {
+ public:
+  /// Builds the world at configuration q (size nq, inside the limits; InputError otherwise)
+  /// with the objects where the Model puts them at q. Objects carried by the robot in the
+  /// Model (hanging below a robot body) are grasped in physics too. Throws InputError for a
+  /// scene object missing in the model or a non-finite option.
+  World(const Model& model, const Scene& scene, const Eigen::Ref<const Eigen::VectorXd>& q,
+        const WorldOptions& options = {});
+  ~World();
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+
+  const Model& model() const { return *model_; }
+  const WorldOptions& options() const { return options_; }
+  double time() const { return time_; }
+  long long steps() const { return steps_; }
+
+  /// Servo targets: joint positions (nq) and velocities (nq, or empty for zero). Mimic joints
+  /// follow their master. Throws InputError on a wrong size or NaN.
+  void SetTargets(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qdot);
+  void SetTargets(const Eigen::Ref<const Eigen::VectorXd>& q) { SetTargets(q, Eigen::VectorXd()); }
+  /// Sets one coordinate's servo target alone (e.g. a gripper) without touching the others.
+  void SetTarget(int coordinate, double q, double qdot = 0.0);
+  const Eigen::VectorXd& target_positions() const { return q_target_; }
+
+  /// Advances the world by n fixed steps and updates contacts and events.
+  void Step(int n = 1);
+
+  // ---- state out
+  /// Measured joint positions and velocities (nq; masters of mimic joints).
+  Eigen::VectorXd JointPositions() const;
+  Eigen::VectorXd JointVelocities() const;
+  /// Pose in the world of a model body's frame: robot link (from Bullet's link transform) or
+  /// scene object. Throws InputError for a body that is neither (e.g. the root).
+  Iso3 BodyPose(int body) const;
+  /// Object bodies of the model, in model order.
+  const std::vector<int>& objects() const { return object_bodies_; }
+  Role role(int body) const;
+  /// Linear velocity of an object's frame origin (m/s).
+  Vec3 ObjectVelocity(int body) const;
+  /// Sets an object's pose (and zero velocity): a perturbation by the experimenter.
+  void MoveObject(int body, const Iso3& X_WO);
+
+  // ---- grasp
+  /// Fixed constraint between robot body `hand` and object `object` at their current relative
+  /// pose. Throws InputError if `object` is not an object, `hand` not a robot body, or the
+  /// object is already grasped.
+  void Grasp(int object, int hand);
+  /// Removes the object's grasp constraint (no-op if it has none).
+  void Release(int object);
+  bool IsGrasped(int object) const;
+  /// Robot body holding `object`, or -1.
+  int GraspingBody(int object) const;
+  /// Switches contacts between a robot body and an object off (or on again). Used for the
+  /// palm and fingers of a hand with the object it grasps: the bundled hand's grasp frame
+  /// puts the palm 5 mm into a 7 cm cup; the grasp itself is the fixed constraint.
+  void IgnoreContacts(int robot_body, int object, bool ignore = true);
+
+  // ---- contacts and queries
+  /// Pairs in contact now (body indices; -1 is the floor).
+  std::vector<std::pair<int, int>> Contacts() const;
+  /// Every begin/end event so far, in time order; events_since(n) the ones after the first n.
+  const std::vector<ContactEvent>& events() const { return events_; }
+  /// Signed distance between two bodies (robot bodies or objects) over all their shapes, by
+  /// Bullet's GJK/EPA closest-point query (negative: penetration depth). +inf if either has
+  /// no shapes.
+  double Distance(int body_a, int body_b) const;
+  /// Shapes left out (non-STL meshes), one line each.
+  const std::vector<std::string>& skipped_shapes() const { return skipped_; }
+  /// Name of a body index (-1: "floor").
+  std::string BodyName(int body) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  const Model* model_;
+  WorldOptions options_;
+  double time_ = 0.0;
+  long long steps_ = 0;
+  Eigen::VectorXd q_target_, qdot_target_;
+  std::vector<int> object_bodies_;
+  std::vector<ContactEvent> events_;
+  std::vector<std::string> skipped_;
+  void UpdateContacts();
+};
+
+}  // namespace motif::sim

@@ -10,3 +10,6 @@ target_link_libraries(motif PRIVATE motif_service motif_warnings)
 set_target_properties(motif PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_compile_definitions(motif_service PRIVATE MOTIF_SERVICE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
                                                  MOTIF_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")
+# The viewer (motif view) is its own library under viewer/.
+add_subdirectory(viewer)
+target_link_libraries(motif PRIVATE motif_viewer)

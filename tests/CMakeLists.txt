@@ -28,3 +28,7 @@ foreach(src ${MOTIF_TEST_SOURCES})
   add_dependencies(${target} motif)
   gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST TEST_PREFIX "${prefix}." PROPERTIES TIMEOUT 600)
 endforeach()
+
+# tests/viewer registers its own tests (they share one solved result through a CTest fixture,
+# and the browser test needs chromium).
+add_subdirectory(viewer)

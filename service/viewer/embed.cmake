@@ -1,0 +1,17 @@
+# Writes OUT, a C++ file that defines `extern const char NAME[]` for every NAME=FILE in
+# ASSETS (a |-separated list), holding the file's text. Run with cmake -P at build time.
+string(REPLACE "|" ";" ASSETS "${ASSETS}")
+set(text "// Generated from service/viewer by embed.cmake; do not edit.\nnamespace motif::viewer {\n")
+foreach(item IN LISTS ASSETS)
+  string(REPLACE "=" ";" pair "${item}")
+  list(GET pair 0 name)
+  list(GET pair 1 file)
+  file(READ "${file}" content)
+  string(FIND "${content}" ")motif_asset\"" clash)
+  if(NOT clash EQUAL -1)
+    message(FATAL_ERROR "${file} contains the raw-string delimiter )motif_asset\"")
+  endif()
+  string(APPEND text "extern const char ${name}[];\nconst char ${name}[] = R\"motif_asset(${content})motif_asset\";\n")
+endforeach()
+string(APPEND text "}  // namespace motif::viewer\n")
+file(WRITE "${OUT}" "${text}")

@@ -1,11 +1,16 @@
 // Optimiser benchmarks on the stack-with-obstacle request (service/requests/stack_obstacle.json):
 //   Solve/<backend>/stack_obstacle  one whole solve per iteration (median over repetitions)
 //   Rollout/stack_obstacle          one rollout with the per-step record (302 steps of 10 ms)
-//   Gradient/stack_obstacle         one cost+gradient evaluation (rollout, cost terms, reverse
-//                                   pass); counter gradient_over_rollout = its time / a
-//                                   rollout's (target ≤ 5; central differences would need
+//   Gradient/stack_obstacle         one cost+gradient evaluation at a new point (rollout, cost
+//                                   terms, reverse pass); counter gradient_over_rollout = its
+//                                   time / a rollout's (central differences would need
 //                                   2·K·d + 1 = 25 rollouts)
-//   CostValue/stack_obstacle        one cost evaluation (rollout + cost terms)
+//   GradientAfterValue/stack_obstacle  the gradient at the point of the previous value
+//                                   evaluation (what Ipopt and a line search ask): the kept
+//                                   rollout is reused; counter over_rollout
+//   CostValue/stack_obstacle        one cost evaluation at a new point (rollout + cost terms)
+// Points alternate between the primitive mean and a nearby θ, so no evaluation is served from
+// the problem's kept rollout unless the benchmark says so. Solve/ reports solve_over_rollout.
 #include "service/movement_request.h"
 #include "solver/optim/backend.h"
 
@@ -36,17 +41,20 @@ double RolloutSeconds(MovementSession& s, int reps) {
 
 void BM_Solve(benchmark::State& state, std::string backend) {
   auto s = Session(backend);
+  const double rollout = RolloutSeconds(*s, 10);
   const Eigen::VectorXd x0 = s->problem->initial();
   opt::SolverOptions o = s->request.solver;
   o.record_history = false;
-  double cost = 0, iterations = 0, evaluations = 0, converged = 0;
+  double cost = 0, iterations = 0, evaluations = 0, converged = 0, seconds = 0;
   for (auto _ : state) {
     const opt::SolveResult r = opt::Solve(*s->problem, x0, o);
     cost = r.cost;
     iterations = r.iterations;
     evaluations = r.evaluations;
     converged = r.status == opt::SolveStatus::kConverged;
+    seconds = r.wall_time_s;
   }
+  state.counters["solve_over_rollout"] = seconds / rollout;
   state.counters["cost"] = cost;
   state.counters["iterations"] = iterations;
   state.counters["evaluations"] = evaluations;
@@ -65,25 +73,64 @@ void BM_Rollout(benchmark::State& state) {
   state.counters["steps"] = p.setup().rollout.steps;
 }
 
+Eigen::VectorXd Nearby(const Eigen::VectorXd& theta) {
+  Eigen::VectorXd t = theta;
+  t.array() += 1e-4;
+  return t;
+}
+
 void BM_Gradient(benchmark::State& state) {
   auto s = Session();
-  const Eigen::VectorXd theta = s->problem->initial();
+  const Eigen::VectorXd theta[2] = {s->problem->initial(), Nearby(s->problem->initial())};
   Eigen::VectorXd g;
-  for (auto _ : state) benchmark::DoNotOptimize(s->problem->Evaluate(theta, &g));
+  int k = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(s->problem->Evaluate(theta[++k & 1], &g));
   // Ratio measured here, interleaved, so both see the same machine load.
   const int reps = 20;
   const double rollout = RolloutSeconds(*s, reps);
   const auto t0 = std::chrono::steady_clock::now();
-  for (int k = 0; k < reps; ++k) s->problem->Evaluate(theta, &g);
+  for (int r = 0; r < reps; ++r) s->problem->Evaluate(theta[++k & 1], &g);
   const double gradient = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps;
   state.counters["gradient_over_rollout"] = gradient / rollout;
-  state.counters["variables"] = static_cast<double>(theta.size());
+  state.counters["variables"] = static_cast<double>(theta[0].size());
+}
+
+void BM_GradientAfterValue(benchmark::State& state) {
+  auto s = Session();
+  const Eigen::VectorXd theta[2] = {s->problem->initial(), Nearby(s->problem->initial())};
+  Eigen::VectorXd g;
+  int k = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    const Eigen::VectorXd& t = theta[++k & 1];
+    s->problem->Evaluate(t, nullptr);
+    state.ResumeTiming();
+    benchmark::DoNotOptimize(s->problem->Evaluate(t, &g));
+  }
+  const int reps = 20;
+  const double rollout = RolloutSeconds(*s, reps);
+  double total = 0;
+  for (int r = 0; r < reps; ++r) {
+    const Eigen::VectorXd& t = theta[++k & 1];
+    s->problem->Evaluate(t, nullptr);
+    const auto t0 = std::chrono::steady_clock::now();
+    s->problem->Evaluate(t, &g);
+    total += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  state.counters["over_rollout"] = total / reps / rollout;
 }
 
 void BM_CostValue(benchmark::State& state) {
   auto s = Session();
-  const Eigen::VectorXd theta = s->problem->initial();
-  for (auto _ : state) benchmark::DoNotOptimize(s->problem->Evaluate(theta, nullptr));
+  const Eigen::VectorXd theta[2] = {s->problem->initial(), Nearby(s->problem->initial())};
+  int k = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(s->problem->Evaluate(theta[++k & 1], nullptr));
+  const int reps = 20;
+  const double rollout = RolloutSeconds(*s, reps);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int r = 0; r < reps; ++r) s->problem->Evaluate(theta[++k & 1], nullptr);
+  state.counters["value_over_rollout"] =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps / rollout;
 }
 
 const int kRegistered = [] {
@@ -93,6 +140,8 @@ const int kRegistered = [] {
         ->Iterations(3);
   benchmark::RegisterBenchmark("Rollout/stack_obstacle", BM_Rollout)->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("Gradient/stack_obstacle", BM_Gradient)->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("GradientAfterValue/stack_obstacle", BM_GradientAfterValue)
+      ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("CostValue/stack_obstacle", BM_CostValue)->Unit(benchmark::kMillisecond);
   return 0;
 }();

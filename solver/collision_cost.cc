@@ -1,6 +1,7 @@
 #include "solver/collision_cost.h"
 
 #include "model/error.h"
+#include "solver/optim/activation.h"
 
 #include <cmath>
 #include <span>
@@ -8,7 +9,7 @@
 namespace motif {
 
 CollisionCost::CollisionCost(CollisionModel cmodel, double margin, double weight, std::vector<int> pairs)
-    : cmodel_(std::move(cmodel)), cdata_(cmodel_), margin_(margin), weight_(weight) {
+    : cmodel_(std::make_shared<CollisionModel>(std::move(cmodel))), margin_(margin), weight_(weight) {
   if (!(margin > 0.0) || !std::isfinite(margin))
     throw InputError("collision cost: margin must be > 0, got " + std::to_string(margin));
   if (!(weight >= 0.0) || !std::isfinite(weight))
@@ -18,30 +19,38 @@ CollisionCost::CollisionCost(CollisionModel cmodel, double margin, double weight
 
 void CollisionCost::SetPairs(std::vector<int> pairs) {
   if (pairs.empty()) {
-    pairs.resize(cmodel_.num_pairs());
-    for (int i = 0; i < cmodel_.num_pairs(); ++i) pairs[i] = i;
+    pairs.resize(cmodel_->num_pairs());
+    for (int i = 0; i < cmodel_->num_pairs(); ++i) pairs[i] = i;
   }
   for (int p : pairs)
-    if (p < 0 || p >= cmodel_.num_pairs())
+    if (p < 0 || p >= cmodel_->num_pairs())
       throw InputError("collision cost: pair index " + std::to_string(p) + " out of range [0, " +
-                       std::to_string(cmodel_.num_pairs()) + ")");
-  pairs_ = std::move(pairs);
+                       std::to_string(cmodel_->num_pairs()) + ")");
+  residual_ = std::make_unique<opt::DistanceResidual>(cmodel_, std::move(pairs), margin_);
 }
 
 void CollisionCost::UpdatePairs(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q, std::vector<int> pairs) {
-  cmodel_.UpdatePairs(model, q);
-  cdata_ = CollisionData(cmodel_);
+  residual_.reset();  // holds a CollisionData of the old pair list
+  cmodel_->UpdatePairs(model, q);
   SetPairs(std::move(pairs));
 }
 
 double CollisionCost::MinimumDistance(const Data& data) {
-  return motif::MinimumDistance(cmodel_, data, cdata_, std::span<const int>(pairs_));
+  return motif::MinimumDistance(*cmodel_, data, residual_->collision_data(), std::span<const int>(residual_->pairs()));
 }
 
 double CollisionCost::DoEvaluate(const Model& model, const Data& data, Eigen::Ref<Eigen::VectorXd> gradient) {
   if (grad_.size() != model.nq()) grad_.resize(model.nq());
   grad_.setZero();
-  const double H = ProximityCost(cmodel_, model, data, cdata_, std::span<const int>(pairs_), margin_, grad_);
+  residual_->Compute(model, data);
+  double H = 0.0;
+  for (int k = 0; k < residual_->size(); ++k) {
+    const PairDistance& r = residual_->result(k);
+    if (!r.exact || r.distance >= margin_) continue;
+    const opt::ScalarActivation h = opt::BarrierOfScaled(r.distance, margin_);
+    H += h.value;
+    residual_->AddRowTimes(model, data, k, h.d1, grad_);
+  }
   gradient += weight_ * grad_;
   return weight_ * H;
 }

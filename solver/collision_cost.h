@@ -1,7 +1,9 @@
 #pragma once
-/// Collision proximity as a secondary cost for the IK null space (model/collision.h).
+/// Collision proximity as a secondary cost for the IK null space (model/collision.h): the cubic
+/// barrier of the distance residual (opt::DistanceResidual, activation.h), the same as the
+/// optimiser's collision term,
 ///
-///     H = w Σ_k h(d_k),   h(d) = (1 − d/d_s)³ for d < d_s, else 0      (ProximityPenalty)
+///     H = w Σ_k h(d_k),   h(d) = b(d/d_s) = (1 − d/d_s)³ for d < d_s, else 0
 ///     ∂H/∂q = w Σ_k h′(d_k) n_kᵀ (J_T(p_b,k) − J_T(p_a,k))
 ///
 /// summed over the shape pairs k of the selected body pairs, with the safety margin d_s.
@@ -9,11 +11,14 @@
 /// it offers no Hessian: keep it out of a rollout that is differentiated (DESIGN.md: put
 /// proximity in the optimiser's cost, and use this in the reactive controller).
 ///
-/// Holds a CollisionData (per-query state); not thread-safe, one per controller. After a
-/// body-schema change, call UpdatePairs (pair indices change).
+/// Holds its own copy of the collision model and a CollisionData (per-query state); not
+/// thread-safe, one per controller. After a body-schema change, call UpdatePairs (pair indices
+/// change).
 #include "model/collision.h"
+#include "solver/optim/residual.h"
 #include "solver/secondary_cost.h"
 
+#include <memory>
 #include <vector>
 
 namespace motif {
@@ -29,9 +34,9 @@ class CollisionCost final : public SecondaryCost {
   /// (indices into the new pair list; empty for all).
   void UpdatePairs(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q, std::vector<int> pairs = {});
 
-  const CollisionModel& collision_model() const { return cmodel_; }
-  CollisionData& collision_data() { return cdata_; }
-  const std::vector<int>& pairs() const { return pairs_; }
+  const CollisionModel& collision_model() const { return *cmodel_; }
+  CollisionData& collision_data() { return residual_->collision_data(); }
+  const std::vector<int>& pairs() const { return residual_->pairs(); }
   double margin() const { return margin_; }
   /// Smallest signed distance over the selected pairs at data's state (exact; allocation-free
   /// for separated shapes).
@@ -43,9 +48,8 @@ class CollisionCost final : public SecondaryCost {
  private:
   void SetPairs(std::vector<int> pairs);
 
-  CollisionModel cmodel_;
-  CollisionData cdata_;
-  std::vector<int> pairs_;
+  std::shared_ptr<CollisionModel> cmodel_;
+  std::unique_ptr<opt::DistanceResidual> residual_;
   double margin_, weight_;
   Eigen::VectorXd grad_;  // scratch
 };

@@ -27,67 +27,36 @@ bool Limited(const Coordinate& c) {
 }
 }  // namespace
 
-JointLimitCost::JointLimitCost(const Model& model, double band, double weight) : weight_(weight) {
-  if (!(band > 0.0 && band <= 0.5)) throw InputError("joint limit cost: band must be in (0, 0.5], got " + std::to_string(band));
+JointLimitCost::JointLimitCost(const Model& model, double band, double weight)
+    : residual_(model, band > 0.0 && band <= 0.5
+                           ? band
+                           : throw InputError("joint limit cost: band must be in (0, 0.5], got " + std::to_string(band))),
+      weight_(weight) {
   if (!(weight >= 0.0) || !std::isfinite(weight))
     throw InputError("joint limit cost: weight must be >= 0, got " + std::to_string(weight));
-  const int n = model.nq();
-  lower_.setZero(n);
-  upper_.setZero(n);
-  band_.setZero(n);
-  for (int i = 0; i < n; ++i) {
-    const Coordinate& c = model.coordinate(i);
-    if (!Limited(c)) continue;
-    lower_[i] = c.lower;
-    upper_[i] = c.upper;
-    band_[i] = band * (c.upper - c.lower);
-  }
 }
 
 void JointLimitCost::Exclude(int coordinate) {
-  if (coordinate < 0 || coordinate >= band_.size())
+  if (coordinate < 0 || coordinate >= residual_.nq())
     throw InputError("joint limit cost: coordinate " + std::to_string(coordinate) + " out of range [0, " +
-                     std::to_string(band_.size()) + ")");
-  band_[coordinate] = 0.0;
+                     std::to_string(residual_.nq()) + ")");
+  residual_.Exclude(coordinate);
 }
 
 double JointLimitCost::DoEvaluate(const Model&, const Data& data, Eigen::Ref<Eigen::VectorXd> gradient) {
-  double H = 0.0;
-  const Eigen::VectorXd& q = data.q;
-  for (int i = 0; i < band_.size(); ++i) {
-    const double b = band_[i];
-    if (b == 0.0) continue;
-    const double lo = (lower_[i] + b - q[i]) / b;
-    const double hi = (q[i] - upper_[i] + b) / b;
-    if (lo > 0.0) {
-      H += weight_ * lo * lo * lo;
-      gradient[i] -= 3.0 * weight_ * lo * lo / b;
-    }
-    if (hi > 0.0) {
-      H += weight_ * hi * hi * hi;
-      gradient[i] += 3.0 * weight_ * hi * hi / b;
-    }
-  }
-  return H;
+  // The residual adds into a VectorXd; the controller's gradient is one.
+  grad_.setZero(residual_.nq());
+  const double H = residual_.Barrier(data.q, weight_, &grad_);
+  gradient += grad_;
+  return weight_ * H;
 }
 
 void JointLimitCost::AddHessianTimes(const Model& model, const Data& data, const Eigen::Ref<const Eigen::VectorXd>& v,
                                      Eigen::Ref<Eigen::VectorXd> out) const {
   if (v.size() != model.nq() || out.size() != model.nq())
     throw InputError("joint limit cost Hessian: expected vectors of size " + std::to_string(model.nq()));
-  const Eigen::VectorXd& q = data.q;
-  for (int i = 0; i < band_.size(); ++i) {
-    const double b = band_[i];
-    if (b == 0.0) continue;
-    const double lo = (lower_[i] + b - q[i]) / b;
-    const double hi = (q[i] - upper_[i] + b) / b;
-    double h = 0.0;
-    if (lo > 0.0) h += 6.0 * weight_ * lo / (b * b);
-    if (hi > 0.0) h += 6.0 * weight_ * hi / (b * b);
-    out[i] += h * v[i];
-  }
+  residual_.AddBarrierHessianTimes(data.q, weight_, v, out);
 }
-
 double JointLimitCost::RelativeMargin(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q) {
   if (q.size() != model.nq())
     throw InputError("joint limit margin: expected q of size " + std::to_string(model.nq()) + ", got " +

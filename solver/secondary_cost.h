@@ -6,7 +6,14 @@
 /// number of them (joint limits here, collision proximity in collision_cost.h). A cost that
 /// is twice continuously differentiable can offer Hessian-vector products, which an adjoint
 /// (backpropagation through the rollout) needs when the cost acts inside an optimised rollout.
+///
+/// The costs here are activation ∘ residual like the optimiser's terms and share their
+/// residuals and the one cubic barrier (solver/optim/residual.h, activation.h). Gradient
+/// convention (the same everywhere): the gradient is added (+=) to caller-owned storage of
+/// size nq; it is never overwritten. The null-space step always needs it, so here it is a
+/// reference rather than an optional pointer.
 #include "model/kinematics.h"
+#include "solver/optim/residual.h"
 
 #include <Eigen/Core>
 
@@ -31,13 +38,16 @@ class SecondaryCost {
   virtual double DoEvaluate(const Model& model, const Data& data, Eigen::Ref<Eigen::VectorXd> gradient) = 0;
 };
 
-/// Joint-limit avoidance, zero in the middle of every range and C² everywhere:
+/// Joint-limit avoidance, zero in the middle of every range and C² everywhere: the cubic
+/// barrier of the joint-limit residual (opt::JointLimitResidual, the same as the optimiser's
+/// joint-limit term),
 ///
-///     H = w Σ_i s_i³,   s_i = max(0, (q_lo,i + b_i − q_i)/b_i) + max(0, (q_i − q_hi,i + b_i)/b_i)
+///     H = w Σ_i b(u_lo,i) + b(u_hi,i),   u_lo,i = (q_i − q_lo,i)/b_i,  u_hi,i = (q_hi,i − q_i)/b_i,
+///     b(u) = (1 − u)³ for u < 1, else 0
 ///
 /// with the band b_i = band · (q_hi,i − q_lo,i): the cost starts b_i inside a limit and is w at
-/// the limit. ∂H/∂q_i = ∓3 w s_i²/b_i, ∂²H/∂q_i² = 6 w s_i/b_i² (diagonal Hessian).
-/// Continuous joints, and joints listed as excluded, have no cost.
+/// the limit. ∂H/∂q_i = w (b′(u_lo) − b′(u_hi))/b_i, ∂²H/∂q_i² = w (b″(u_lo) + b″(u_hi))/b_i²
+/// (diagonal Hessian). Continuous joints, and joints listed as excluded, have no cost.
 class JointLimitCost final : public SecondaryCost {
  public:
   /// band in (0, 0.5]; weight ≥ 0. Throws InputError otherwise.
@@ -58,8 +68,9 @@ class JointLimitCost final : public SecondaryCost {
   double DoEvaluate(const Model& model, const Data& data, Eigen::Ref<Eigen::VectorXd> gradient) override;
 
  private:
-  Eigen::VectorXd lower_, upper_, band_;  // band_ 0: no cost for this coordinate
+  opt::JointLimitResidual residual_;
   double weight_;
+  Eigen::VectorXd grad_;  // scratch
 };
 
 }  // namespace motif

@@ -9,11 +9,22 @@ namespace {
 
 constexpr double kDirectionalStep = 1e-6;
 
+// Every buffer of the reverse pass, sized on the first call (later calls allocate nothing).
 struct Workspace {
   std::unique_ptr<Data> data;
-  Eigen::MatrixXd Jp, Jm, dC_dr, dE_dr, dE_dx;
+  Eigen::MatrixXd Jp, Jm, dC_dr, dE_dr, dE_dx, A0, JW;
   Eigen::VectorXd lam, lam_eff, a, b, c, u, mu, w, dq, dq0, y0, qp, tmp, xs;
+  Eigen::VectorXd z0, rhs, lam0, dq_beta, beta_w, w_full;
+  Eigen::Matrix<signed char, Eigen::Dynamic, 1> sat;
+  Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt0;
 };
+
+// b ← A⁻¹ b for A = L Lᵀ, L the lower triangle of `L` (the factor recorded by the rollout, or
+// a fresh one): two triangular solves, no refactorisation.
+void SolveWithFactor(const Eigen::Ref<const Eigen::MatrixXd>& L, Eigen::VectorXd& b) {
+  L.triangularView<Eigen::Lower>().solveInPlace(b);
+  L.triangularView<Eigen::Lower>().adjoint().solveInPlace(b);
+}
 
 // Stacked task Jacobian of the controller's tasks at q (forward kinematics into data).
 void StackedJacobian(const Controller& c, const LinkedObjects* links, Data& data,
@@ -28,8 +39,8 @@ void StackedJacobian(const Controller& c, const LinkedObjects* links, Data& data
 
 // out += s · J̇(v)ᵀ w, J̇(v) by central differences of J along v.
 void AddJdotTransposeTimes(const Controller& c, const LinkedObjects* links, Workspace& ws,
-                           const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::VectorXd& v,
-                           const Eigen::VectorXd& w, double s, Eigen::VectorXd& out) {
+                           const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v,
+                           const Eigen::Ref<const Eigen::VectorXd>& w, double s, Eigen::VectorXd& out) {
   const double norm = v.norm();
   if (norm == 0.0 || w.size() == 0) return;
   const double h = kDirectionalStep;
@@ -46,16 +57,16 @@ void AddJdotTransposeTimes(const Controller& c, const LinkedObjects* links, Work
 // inverse metric Wd, Cholesky factor llt of A, y, δq, the factor e_scale on the task feedback,
 // the null-space rate alpha and (saturation, optional) the joints pinned at position bounds.
 void StepAdjoint(const Controller& c, const LinkedObjects* links, const RolloutResult& r, int t,
-                 const Eigen::Ref<const Eigen::MatrixXd>& J, const Eigen::VectorXd& Wd,
-                 const Eigen::LLT<Eigen::MatrixXd, Eigen::Lower>& llt, const Eigen::VectorXd& lam,
-                 const Eigen::VectorXd& y, const Eigen::VectorXd& dq, double e_scale, double alpha,
+                 const Eigen::Ref<const Eigen::MatrixXd>& J, const Eigen::Ref<const Eigen::VectorXd>& Wd,
+                 const Eigen::Ref<const Eigen::MatrixXd>& L, const Eigen::VectorXd& lam,
+                 const Eigen::Ref<const Eigen::VectorXd>& y, const Eigen::VectorXd& dq, double e_scale, double alpha,
                  const Eigen::Matrix<signed char, Eigen::Dynamic, 1>* saturation, Workspace& ws) {
   const int n = r.nq, m = r.m;
   const double K = c.options().feedback_gain;
   const auto& tasks = c.tasks();
   ws.a = Wd.cwiseProduct(lam);
   ws.b.noalias() = J * ws.a;
-  llt.solveInPlace(ws.b);
+  SolveWithFactor(L, ws.b);
   ws.tmp.noalias() = J.transpose() * ws.b;  // Jᵀ b
   ws.c = Wd.cwiseProduct(ws.tmp);
   ws.u = ws.a - ws.c;
@@ -72,11 +83,11 @@ void StepAdjoint(const Controller& c, const LinkedObjects* links, const RolloutR
   ws.w.setZero(m);
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     const int o = c.task_offset(static_cast<int>(i)), d = tasks[i]->dim();
-    ws.dE_dr.resize(d, d);
-    ws.dE_dx.resize(d, d);
-    tasks[i]->ErrorJacobians(r.reference.col(t + 1).segment(o, d), r.x.col(t).segment(o, d), ws.dE_dr, ws.dE_dx);
-    ws.dC_dr.col(t + 1).segment(o, d).noalias() += (K * e_scale) * (ws.dE_dr.transpose() * ws.b.segment(o, d));
-    ws.w.segment(o, d).noalias() = (K * e_scale) * (ws.dE_dx.transpose() * ws.b.segment(o, d));
+    auto dE_dr = ws.dE_dr.topLeftCorner(d, d);  // m × m buffers, one d × d corner per task
+    auto dE_dx = ws.dE_dx.topLeftCorner(d, d);
+    tasks[i]->ErrorJacobians(r.reference.col(t + 1).segment(o, d), r.x.col(t).segment(o, d), dE_dr, dE_dx);
+    ws.dC_dr.col(t + 1).segment(o, d).noalias() += (K * e_scale) * (dE_dr.transpose() * ws.b.segment(o, d));
+    ws.w.segment(o, d).noalias() = (K * e_scale) * (dE_dx.transpose() * ws.b.segment(o, d));
   }
   ws.mu.noalias() += J.transpose() * ws.w;
   // Null-space term: α ∇²H (c − a).
@@ -100,66 +111,84 @@ void ReversePass(const Controller& c, const LinkedObjects* links, const RolloutR
       throw InputError(std::string("rollout adjoint: secondary cost '") + cost->name() +
                        "' has no Hessian-vector product; the exact gradient needs one");
   if (!ws.data || static_cast<int>(ws.data->X_WB.size()) != model.num_bodies()) ws.data = std::make_unique<Data>(model);
-  ws.Jp.resize(m, n);
-  ws.Jm.resize(m, n);
-  ws.xs.resize(m);
-  ws.dC_dr.setZero(m, T + 1);
+  if (ws.Jp.rows() != m || ws.Jp.cols() != n) {
+    ws.Jp.resize(m, n);
+    ws.Jm.resize(m, n);
+    ws.JW.resize(m, n);
+    ws.A0.resize(m, m);
+    ws.dE_dr.resize(m, m);
+    ws.dE_dx.resize(m, m);
+    ws.xs.resize(m);
+    ws.llt0 = Eigen::LLT<Eigen::MatrixXd, Eigen::Lower>(m);
+    for (Eigen::VectorXd* v : {&ws.y0, &ws.rhs, &ws.beta_w, &ws.b, &ws.w}) v->resize(m);
+    for (Eigen::VectorXd* v : {&ws.z0, &ws.lam0, &ws.dq_beta, &ws.lam, &ws.a, &ws.c, &ws.u, &ws.mu, &ws.dq, &ws.dq0,
+                               &ws.qp, &ws.tmp})
+      v->resize(n);
+    ws.sat.resize(n);
+  }
+  if (ws.dC_dr.rows() != m || ws.dC_dr.cols() != T + 1) ws.dC_dr.resize(m, T + 1);
+  ws.dC_dr.setZero();
   report = AdjointReport{};
   const double alpha = c.options().ik.null_space_gain * r.dt;
   const double lambda = c.options().ik.damping;
   // The joint metric without saturation (for re-solving a scaled step's first, free solve).
-  Eigen::VectorXd w_full = Eigen::VectorXd::Ones(n);
-  if (c.options().ik.weights.size() == n) w_full = c.options().ik.weights.cwiseInverse();
-  Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt(m), llt0(m);
-  Eigen::MatrixXd A0(m, m), Lm(m, m);
-  Eigen::VectorXd y0(m), z0(n), rhs(m), lam0(n), dq_beta(n), beta_w(m);
+  ws.w_full.setOnes(n);
+  if (c.options().ik.weights.size() == n) ws.w_full = c.options().ik.weights.cwiseInverse();
+  const Eigen::VectorXd& w_full = ws.w_full;
 
   ws.lam = G.col(T);
   for (int t = T - 1; t >= 0; --t) {
     const auto J = r.J(t);
-    const Eigen::VectorXd Wd = r.winv.col(t);  // effective W⁻¹ diagonal
+    const auto Wd = r.winv.col(t);  // effective W⁻¹ diagonal
     const double s = r.scale[t];
-    const Eigen::Matrix<signed char, Eigen::Dynamic, 1> sat = r.saturation.col(t);
-    const bool saturated = (sat.array() != 0).any();
+    ws.sat = r.saturation.col(t);
+    const bool saturated = (ws.sat.array() != 0).any();
     const bool scaled = s < 1.0;
     report.scaled_steps += scaled;
     report.saturated_steps += saturated;
-    // Rebuild the step's factorisation from the record (lower factor L, A = L Lᵀ).
-    Lm = r.cholesky.middleCols(static_cast<Eigen::Index>(t) * m, m).triangularView<Eigen::Lower>();
-    llt.compute(Lm * Lm.transpose());
+    // The step's factor A = L Lᵀ as recorded by the rollout (no refactorisation).
+    const auto L = r.cholesky.middleCols(static_cast<Eigen::Index>(t) * m, m);
     ws.dq = r.q.col(t + 1) - r.q.col(t);
     ws.mu.setZero(n);
     if (!scaled) {
-      StepAdjoint(c, links, r, t, J, Wd, llt, ws.lam, r.y.col(t), ws.dq, 1.0, alpha, saturated ? &sat : nullptr, ws);
+      StepAdjoint(c, links, r, t, J, Wd, L, ws.lam, r.y.col(t), ws.dq, 1.0, alpha, saturated ? &ws.sat : nullptr, ws);
     } else {
-      // δq depends on s = v_max,k Δt / |δq⁰_k|, δq⁰ the first solve (all joints free).
+      // δq depends on s = v_max,k Δt / |δq⁰_k|, δq⁰ the first solve (all joints free), which the
+      // rollout does not record: factorise it here from the recorded J.
       const int k = r.scale_joint[t];
-      z0 = alpha * w_full.cwiseProduct(r.secondary_gradient.col(t));
-      A0.noalias() = J * w_full.asDiagonal() * J.transpose();
-      A0.diagonal().array() += lambda;
-      llt0.compute(A0);
-      rhs = r.error.col(t) * c.options().feedback_gain;
-      rhs.noalias() += J * z0;
-      y0 = llt0.solve(rhs);
-      ws.dq0.noalias() = w_full.cwiseProduct(J.transpose() * y0) - z0;
+      ws.z0 = alpha * w_full.cwiseProduct(r.secondary_gradient.col(t));
+      ws.JW.noalias() = J * w_full.asDiagonal();
+      ws.A0.noalias() = ws.JW * J.transpose();
+      ws.A0.diagonal().array() += lambda;
+      ws.llt0.compute(ws.A0);
+      ws.rhs = r.error.col(t) * c.options().feedback_gain;
+      ws.rhs.noalias() += J * ws.z0;
+      ws.y0 = ws.rhs;
+      ws.llt0.solveInPlace(ws.y0);
+      ws.tmp.noalias() = J.transpose() * ws.y0;
+      ws.dq0 = w_full.cwiseProduct(ws.tmp) - ws.z0;
       double sigma;  // Λᵀ ∂δq/∂s
       if (!saturated) {
         sigma = ws.lam.dot(ws.dq0);
       } else {
         ++report.scaled_and_saturated_steps;
         // Fixed-s part: the saturated solve with feedback s·e and null-space rate s·α.
-        StepAdjoint(c, links, r, t, J, Wd, llt, ws.lam, r.y.col(t), ws.dq, s, s * alpha, &sat, ws);
+        StepAdjoint(c, links, r, t, J, Wd, L, ws.lam, r.y.col(t), ws.dq, s, s * alpha, &ws.sat, ws);
         // ∂δq/∂s = (δq − δq_β)/s with δq_β = β − W⁻¹_eff Jᵀ A⁻¹ J β, the saturated joints' part.
-        const Eigen::VectorXd& beta = r.saturated_step.col(t);
-        beta_w.noalias() = J * beta;
-        llt.solveInPlace(beta_w);
-        dq_beta = beta - Wd.cwiseProduct(J.transpose() * beta_w);
-        sigma = ws.lam.dot(ws.dq - dq_beta) / s;
+        const auto beta = r.saturated_step.col(t);
+        ws.beta_w.noalias() = J * beta;
+        SolveWithFactor(L, ws.beta_w);
+        ws.tmp.noalias() = J.transpose() * ws.beta_w;
+        ws.dq_beta = beta - Wd.cwiseProduct(ws.tmp);
+        sigma = ws.lam.dot(ws.dq - ws.dq_beta) / s;
       }
       // ds = −(s/δq⁰_k) dδq⁰_k: seed the free solve; without saturation add s·Λ for δq = s δq⁰.
-      lam0 = saturated ? Eigen::VectorXd::Zero(n) : Eigen::VectorXd(s * ws.lam);
-      lam0[k] -= sigma * s / ws.dq0[k];
-      StepAdjoint(c, links, r, t, J, w_full, llt0, lam0, y0, ws.dq0, 1.0, alpha, nullptr, ws);
+      if (saturated)
+        ws.lam0.setZero();
+      else
+        ws.lam0 = s * ws.lam;
+      ws.lam0[k] -= sigma * s / ws.dq0[k];
+      StepAdjoint(c, links, r, t, J, w_full, ws.llt0.matrixLLT(), ws.lam0, ws.y0, ws.dq0, 1.0, alpha, nullptr, ws);
     }
     ws.lam += G.col(t) + ws.mu;
   }

@@ -11,10 +11,7 @@
 /// by all terms). Terms that couple neighbouring states (smoothness) implement TrajectoryTerm.
 ///
 /// Every term's gradient has a finite-difference twin in tests/optim/costs_test.cc.
-#include "model/collision.h"
-#include "model/kinematics.h"
-#include "model/linked_objects.h"
-#include "model/tasks.h"
+#include "solver/optim/residual.h"
 
 #include <memory>
 #include <string>
@@ -22,16 +19,9 @@
 
 namespace motif::opt {
 
-/// One state of a trajectory: q_t with its kinematics (ForwardKinematics done), t ∈ [0, T].
-struct State {
-  const Model& model;
-  const Data& data;
-  const LinkedObjects* links;
-  int t;
-  int T;
-  double dt;
-};
-
+/// Every term here is activation ∘ residual (residual.h, activation.h), summed over the
+/// states, and follows the one gradient convention: `grad` (size nq, or nq × (T+1) for a
+/// trajectory term) is added to, null asks for the value only.
 class StateTerm {
  public:
   virtual ~StateTerm() = default;
@@ -48,21 +38,10 @@ class TrajectoryTerm {
   virtual double Evaluate(const Eigen::MatrixXd& Q, double dt, Eigen::MatrixXd* G) = 0;
 };
 
-/// Several task descriptors stacked into one task space, x = [x_1; x_2; …], J likewise (e.g.
-/// position of L1 in L2 and the polar angles of L1's axis in L2).
-class TaskStack {
- public:
-  explicit TaskStack(std::vector<std::shared_ptr<const Task>> tasks);
-  int dim() const { return dim_; }
-  const std::vector<std::shared_ptr<const Task>>& tasks() const { return tasks_; }
-  /// x (dim) and J (dim × nq); throws InputError on size mismatches.
-  void Compute(const Model& model, const Data& data, const LinkedObjects* links, Eigen::VectorXd& x,
-               Eigen::MatrixXd& J) const;
-
- private:
-  std::vector<std::shared_ptr<const Task>> tasks_;
-  int dim_ = 0;
-};
+/// Names of every cost term kind defined here, in declaration order ("imitation",
+/// "final_target", "collision", "joint_limits", "smoothness"); the finite-difference test
+/// runs over each of them.
+const std::vector<std::string>& CostTermNames();
 
 /// Time-varying Gaussian statistics of a task: μ(s), Σ(s) at normalised time s ∈ [0, 1], from
 /// N samples (s_k, μ_k, Σ_k), linearly interpolated. `wrap` marks angle components whose
@@ -78,10 +57,11 @@ struct TaskStatistics {
   void At(double s, Eigen::Ref<Eigen::VectorXd> mu, Eigen::Ref<Eigen::MatrixXd> sigma) const;
 };
 
-/// Imitation: ℓ_t = (1/(T+1)) (x_t − μ_t)ᵀ Σ_t⁻¹ (x_t − μ_t), x_t the task's value at q_t and
-/// μ_t, Σ_t the statistics at s = t/T (Σ regularised by `min_variance`·I). Precise where the
-/// demonstrations agree (small Σ), loose where they vary. The 1/(T+1) makes C the mean
-/// Mahalanobis distance², independent of the step size. ∂ℓ/∂q = (2/(T+1)) Jᵀ Σ⁻¹ (x − μ).
+/// Imitation: ℓ_t = (1/(T+1)) rᵀ P_t r, the weighted quadratic of the task residual
+/// r = x_t − μ_t (TaskResidual), μ_t, Σ_t the statistics at s = t/T and P_t = (Σ_t +
+/// min_variance·I)⁻¹. Precise where the demonstrations agree (small Σ), loose where they vary.
+/// The 1/(T+1) makes C the mean Mahalanobis distance², independent of the step size.
+/// ∂ℓ/∂q = (2/(T+1)) J_rᵀ P_t r.
 class ImitationTerm final : public StateTerm {
  public:
   ImitationTerm(TaskStack task, TaskStatistics stats, double min_variance = 1e-8);
@@ -90,81 +70,85 @@ class ImitationTerm final : public StateTerm {
   /// Per-state Mahalanobis distance² of the last evaluations (indexed by t; for reports).
   const std::vector<double>& distances() const { return d2_; }
   const TaskStatistics& statistics() const { return stats_; }
-  const TaskStack& task() const { return task_; }
+  const TaskStack& task() const { return residual_.task(); }
+  /// P_t and μ_t for a trajectory of T steps (computed on the first evaluation with that T).
+  const Eigen::MatrixXd& precision(int t) const { return precision_[t]; }
+  const Eigen::VectorXd& mean(int t) const { return mu_[t]; }
+  TaskResidual& residual() { return residual_; }
 
  private:
   void Prepare(int T);
-  TaskStack task_;
+  TaskResidual residual_;
   TaskStatistics stats_;
   double min_variance_;
   int prepared_T_ = -1;
   std::vector<Eigen::VectorXd> mu_;
   std::vector<Eigen::MatrixXd> precision_;
   std::vector<double> d2_;
-  Eigen::VectorXd x_, r_;
-  Eigen::MatrixXd J_;
+  Eigen::VectorXd Pr_;
 };
 
-/// Final target: ℓ_T = (x_T − x*)ᵀ P (x_T − x*) at the last state only (P = diag(1/σ²)),
-/// zero elsewhere. ∂ℓ_T/∂q = 2 Jᵀ P (x − x*).
+/// Final target: ℓ_T = rᵀ P r at the last state only, r = x_T − x* (TaskResidual),
+/// P = diag(1/σ²); zero elsewhere. ∂ℓ_T/∂q = 2 J_rᵀ P r.
 class FinalTargetTerm final : public StateTerm {
  public:
   FinalTargetTerm(TaskStack task, Eigen::VectorXd target, Eigen::VectorXd sigma, std::vector<bool> wrap = {});
   std::string name() const override { return "final_target"; }
   double Evaluate(const State& s, Eigen::VectorXd* grad) override;
+  const Eigen::VectorXd& target() const { return target_; }
+  const Eigen::VectorXd& precision() const { return precision_; }
+  TaskResidual& residual() { return residual_; }
 
  private:
-  TaskStack task_;
-  Eigen::VectorXd target_, precision_;
-  std::vector<bool> wrap_;
-  Eigen::VectorXd x_, r_;
-  Eigen::MatrixXd J_;
+  TaskResidual residual_;
+  Eigen::VectorXd target_, precision_, Pr_;
 };
 
-/// Collision proximity: ℓ_t = Δt Σ_pairs Σ_shapes h(d), h from model/collision.h
-/// (ProximityPenalty, zero beyond `margin`), over the selected body pairs; a time integral,
-/// so its scale does not depend on Δt. Also records the minimum distance along the trajectory.
+/// Collision proximity: ℓ_t = Δt Σ_k h(d_k), the cubic barrier h(d) = b(d/d_s) (activation.h)
+/// of the distance residual (DistanceResidual: every shape pair of the selected body pairs,
+/// d_s = `margin`); a time integral, so its scale does not depend on Δt.
+/// ∂ℓ/∂q = Δt Σ_k h′(d_k) n_kᵀ (J_T(p_b) − J_T(p_a)).
 class CollisionTerm final : public StateTerm {
  public:
   CollisionTerm(std::shared_ptr<const CollisionModel> cmodel, std::vector<int> pairs, double margin);
   std::string name() const override { return "collision"; }
   double Evaluate(const State& s, Eigen::VectorXd* grad) override;
-  double margin() const { return margin_; }
-  const std::vector<int>& pairs() const { return pairs_; }
-  const CollisionModel& collision_model() const { return *cmodel_; }
+  double margin() const { return residual_.cutoff(); }
+  const std::vector<int>& pairs() const { return residual_.pairs(); }
+  const CollisionModel& collision_model() const { return residual_.collision_model(); }
+  DistanceResidual& residual() { return residual_; }
 
  private:
-  std::shared_ptr<const CollisionModel> cmodel_;
-  CollisionData cdata_;
-  std::vector<int> pairs_;
-  double margin_;
-  Eigen::VectorXd g_;
+  DistanceResidual residual_;
 };
 
-/// Joint limits: ℓ_t = Δt Σ_i [h((q_i − lo_i)/m_i) + h((hi_i − q_i)/m_i)] with
-/// h(u) = (1 − u)³ for u < 1 and 0 beyond, m_i = `margin_fraction` · (hi_i − lo_i): zero in
-/// the middle of the range, C² at the margin, growing towards and past the limit.
+/// Joint limits: ℓ_t = Δt Σ_i [b(u_lo,i) + b(u_hi,i)], the cubic barrier of the joint-limit
+/// residual (JointLimitResidual, band m_i = `margin_fraction` · (hi_i − lo_i)): zero in the
+/// middle of the range, C² at the band's edge, growing towards and past the limit.
 /// Continuous joints are not penalised.
 class JointLimitTerm final : public StateTerm {
  public:
   explicit JointLimitTerm(const Model& model, double margin_fraction = 0.1);
   std::string name() const override { return "joint_limits"; }
   double Evaluate(const State& s, Eigen::VectorXd* grad) override;
+  const JointLimitResidual& residual() const { return residual_; }
 
  private:
-  Eigen::VectorXd lower_, upper_, margin_;
+  JointLimitResidual residual_;
 };
 
 /// Smoothness / effort: C = Σ_{t<T} |q_{t+1} − q_t|²_W / Δt = Σ Δt |q̇_t|²_W (W = diag(w)),
-/// the time integral of the squared joint speed.
+/// the time integral of the squared joint speed: the weighted quadratic of the residual
+/// q_{t+1} − q_t with weight W/Δt.
 class SmoothnessTerm final : public TrajectoryTerm {
  public:
   explicit SmoothnessTerm(Eigen::VectorXd joint_weights);
   std::string name() const override { return "smoothness"; }
   double Evaluate(const Eigen::MatrixXd& Q, double dt, Eigen::MatrixXd* G) override;
+  const Eigen::VectorXd& weights() const { return w_; }
 
  private:
-  Eigen::VectorXd w_;
+  Eigen::VectorXd w_, dq_, wdq_;
 };
 
 /// Smallest distance of any joint to its limit along Q (absolute, rad or m; +inf when no

@@ -2,6 +2,8 @@
 
 #include "model/error.h"
 
+#include <algorithm>
+
 namespace motif::opt {
 
 const char* GradientModeName(GradientMode mode) {
@@ -43,6 +45,9 @@ MovementProblem::MovementProblem(MovementSetup setup) : setup_(std::move(setup))
   if (!(setup_.fd_step > 0)) throw InputError(n + ": fd_step must be > 0");
   targets_ = c.attractor().resolved_targets();
   data_ = std::make_unique<Data>(c.model());
+  for (const auto& t : setup_.state_terms) terms_.emplace_back(t.term->name(), 0.0);
+  for (const auto& t : setup_.trajectory_terms) terms_.emplace_back(t.term->name(), 0.0);
+  values_.assign(terms_.size(), 0.0);
 }
 
 Eigen::VectorXd MovementProblem::Flatten(const Eigen::MatrixXd& m) {
@@ -63,20 +68,24 @@ Eigen::MatrixXd MovementProblem::Unflatten(const Eigen::VectorXd& theta) const {
 
 double MovementProblem::Run(const Eigen::VectorXd& theta, bool want_state_gradient) {
   const int d = via_point_dim(), K = num_via_points();
-  for (int k = 0; k < K; ++k)
-    for (int j = 0; j < d; ++j) targets_(setup_.rows[j], k) = theta[k * d + j];
   Controller& c = *setup_.controller;
-  c.SetViaPointTargets(targets_);
-  Rollout(c, setup_.q_start, Eigen::VectorXd(), setup_.rollout, &rollout_);
+  if (!(have_rollout_ && rollout_theta_.size() == theta.size() && rollout_theta_ == theta)) {
+    for (int k = 0; k < K; ++k)
+      for (int j = 0; j < d; ++j) targets_(setup_.rows[j], k) = theta[k * d + j];
+    c.SetViaPointTargets(targets_);
+    have_rollout_ = false;  // stays false if the rollout throws
+    Rollout(c, setup_.q_start, Eigen::VectorXd(), setup_.rollout, &rollout_);
+    rollout_theta_ = theta;
+    have_rollout_ = true;
+  }
   const Model& model = c.model();
   const int T = rollout_.steps;
   if (want_state_gradient) {
-    G_.resize(model.nq(), T + 1);
+    if (G_.rows() != model.nq() || G_.cols() != T + 1) G_.resize(model.nq(), T + 1);
     G_.setZero();
   }
-  terms_.resize(setup_.state_terms.size() + setup_.trajectory_terms.size());
-  std::vector<double> values(terms_.size(), 0.0);
-  gcol_.resize(model.nq());
+  std::fill(values_.begin(), values_.end(), 0.0);
+  if (gcol_.size() != model.nq()) gcol_.resize(model.nq());
   for (int t = 0; t <= T; ++t) {
     ForwardKinematics(model, *data_, rollout_.q.col(t));
     const State s{model, *data_, setup_.links, t, T, rollout_.dt};
@@ -84,32 +93,29 @@ double MovementProblem::Run(const Eigen::VectorXd& theta, bool want_state_gradie
       const WeightedStateTerm& w = setup_.state_terms[i];
       if (want_state_gradient) {
         gcol_.setZero();
-        values[i] += w.weight * w.term->Evaluate(s, &gcol_);
+        values_[i] += w.weight * w.term->Evaluate(s, &gcol_);
         G_.col(t) += w.weight * gcol_;
       } else {
-        values[i] += w.weight * w.term->Evaluate(s, nullptr);
+        values_[i] += w.weight * w.term->Evaluate(s, nullptr);
       }
     }
   }
-  Eigen::MatrixXd Gt;
   for (std::size_t i = 0; i < setup_.trajectory_terms.size(); ++i) {
     const WeightedTrajectoryTerm& w = setup_.trajectory_terms[i];
     const std::size_t slot = setup_.state_terms.size() + i;
     if (want_state_gradient) {
-      Gt.setZero(model.nq(), T + 1);
-      values[slot] = w.weight * w.term->Evaluate(rollout_.q, rollout_.dt, &Gt);
-      G_ += w.weight * Gt;
+      if (Gt_.rows() != model.nq() || Gt_.cols() != T + 1) Gt_.resize(model.nq(), T + 1);
+      Gt_.setZero();
+      values_[slot] = w.weight * w.term->Evaluate(rollout_.q, rollout_.dt, &Gt_);
+      G_ += w.weight * Gt_;
     } else {
-      values[slot] = w.weight * w.term->Evaluate(rollout_.q, rollout_.dt, nullptr);
+      values_[slot] = w.weight * w.term->Evaluate(rollout_.q, rollout_.dt, nullptr);
     }
   }
   double total = 0.0;
   for (std::size_t i = 0; i < terms_.size(); ++i) {
-    const std::string& name = i < setup_.state_terms.size()
-                                  ? setup_.state_terms[i].term->name()
-                                  : setup_.trajectory_terms[i - setup_.state_terms.size()].term->name();
-    terms_[i] = {name, values[i]};
-    total += values[i];
+    terms_[i].second = values_[i];
+    total += values_[i];
   }
   return total;
 }
@@ -124,13 +130,13 @@ double MovementProblem::DoEvaluate(const Eigen::VectorXd& theta, Eigen::VectorXd
       for (int j = 0; j < d; ++j) (*grad)[k * d + j] = dtargets_(setup_.rows[j], k);
     return f;
   }
-  Eigen::VectorXd th = theta;
+  th_ = theta;
   for (int i = 0; i < theta.size(); ++i) {
-    th[i] = theta[i] + setup_.fd_step;
-    const double fp = Run(th, false);
-    th[i] = theta[i] - setup_.fd_step;
-    const double fm = Run(th, false);
-    th[i] = theta[i];
+    th_[i] = theta[i] + setup_.fd_step;
+    const double fp = Run(th_, false);
+    th_[i] = theta[i] - setup_.fd_step;
+    const double fm = Run(th_, false);
+    th_[i] = theta[i];
     (*grad)[i] = (fp - fm) / (2 * setup_.fd_step);
   }
   return Run(theta, false);

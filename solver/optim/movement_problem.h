@@ -12,6 +12,11 @@
 /// the rollout. GradientMode::kAdjoint is the exact reverse pass (solver/rollout adjoint);
 /// kFiniteDifference is central differences over θ (2·K·d rollouts), a named, slower variant
 /// for checking and for backends that need it, never used silently.
+///
+/// The rollout of the last evaluated θ is kept: a gradient asked at the θ of the previous
+/// value evaluation (what a line search and Ipopt do) reuses it and runs only the cost terms
+/// and the reverse pass. After the first evaluation, evaluations allocate nothing
+/// (tests/optim/evaluation_allocation_test.cc).
 #include "model/kinematics.h"
 #include "solver/controller.h"
 #include "solver/optim/costs.h"
@@ -85,7 +90,11 @@ class MovementProblem final : public Problem {
   int via_point_dim() const { return static_cast<int>(setup_.rows.size()); }
   Eigen::VectorXd initial() const { return Flatten(setup_.initial); }
   const MovementSetup& setup() const { return setup_; }
-  MovementSetup& mutable_setup() { return setup_; }
+  /// Changing the setup drops the kept rollout.
+  MovementSetup& mutable_setup() {
+    have_rollout_ = false;
+    return setup_;
+  }
 
   /// Full evaluation at θ (rollout kept) — for results and reports.
   MovementEvaluation EvaluateDetailed(const Eigen::VectorXd& theta);
@@ -104,11 +113,16 @@ class MovementProblem final : public Problem {
   MovementSetup setup_;
   Eigen::MatrixXd targets_;   // m × K, the controller's full via-point targets
   RolloutResult rollout_;
+  Eigen::VectorXd rollout_theta_;  // θ of rollout_ (valid when have_rollout_)
+  bool have_rollout_ = false;
   Eigen::MatrixXd G_;         // nq × (T+1)
+  Eigen::MatrixXd Gt_;        // nq × (T+1), one trajectory term's
   Eigen::MatrixXd dtargets_;  // m × K
   std::vector<std::pair<std::string, double>> terms_;
+  std::vector<double> values_;
   std::unique_ptr<Data> data_;
   Eigen::VectorXd gcol_;
+  Eigen::VectorXd th_;        // finite differences
 };
 
 }  // namespace motif::opt

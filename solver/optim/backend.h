@@ -12,9 +12,58 @@
 /// The NLopt names LD_SLSQP, LD_MMA, ... are accepted as aliases.
 ///
 /// Statuses: converged (the backend's own convergence test passed), iteration limit, time
-/// limit, failed (the backend gave up, or the problem returned a non-finite value), invalid
-/// input (bad x0, bounds or options; nothing was solved). Non-convergence is a status, never
-/// an exception.
+/// limit, stalled (the backend stopped because round-off limited its progress before its
+/// convergence test passed: NLopt's ROUNDOFF_LIMITED; the result is the best point found and
+/// may be near an optimum, but nothing says it is), failed (the backend gave up, or the
+/// problem returned a non-finite cost or gradient, NonFiniteCost, which ends the solve at
+/// once). Non-convergence is a status, never an
+/// exception. SolveStatus::kInvalidInput is not returned by Solve (bad input throws, below);
+/// it is the status the service layer reports for a request it could not accept.
+///
+/// Bad input is an exception: Solve throws InputError, naming what is wrong, for an unknown
+/// backend, an x0 of the wrong size or with NaN, crossed or NaN bounds, bad limits, and any
+/// extra option that is not on the backend's allow-list or out of its range. Exceptions
+/// thrown by the problem's own evaluations (other than NonFiniteCost) are not swallowed
+/// either: the backend stops and Solve rethrows them.
+///
+/// Limits. max_iterations and time_limit are the request's own limits; no extra option can
+/// override them. The time limit is checked before every evaluation of the problem, so a solve
+/// ends at most one evaluation (plus the backend's own bookkeeping) after its limit, with
+/// status "time limit" and the best point evaluated so far.
+///
+/// Extra options (SolverOptions::extra, text values), the allow-list per backend:
+///   ipopt  limited_memory_max_history  integer [1, 500]
+///          limited_memory_update_type  bfgs | sr1
+///          limited_memory_initialization  scalar1 | scalar2 | constant
+///          mu_strategy                 monotone | adaptive
+///          mu_init                     number (0, 1e3]
+///          max_soc                     integer [0, 100]
+///          mumps_mem_percent           integer [0, 1000]
+///          nlp_scaling_method          none | gradient-based
+///          obj_scaling_factor          number [1e-8, 1e8]
+///          bound_push, bound_frac      number (0, 0.5]
+///          acceptable_tol              number (0, 1e3]
+///          acceptable_iter             integer [0, 1000]
+///   slsqp, mma, lbfgs, bobyqa, cobyla (NLopt)
+///          xtol_rel                    number [0, 1]
+///          xtol_abs                    number [0, 1e3]
+///          ftol_abs                    number [0, 1e3]
+///          initial_step                number (0, 1e3]
+/// Refused with an InputError that names the option and says why: options that write files or
+/// print (Ipopt output_file, option_file_name, print_level, file_print_level,
+/// print_user_options, print_options_documentation), and options that override the request's
+/// own limits and tolerance (Ipopt max_iter, max_cpu_time, tol; NLopt maxeval, maxtime,
+/// ftol_rel, stopval). Numbers must be finite and written in full (no trailing text).
+///
+/// Solving in parallel (the rule):
+///  - NLopt backends and everything of ours below them are re-entrant: solves in threads of one
+///    process give bit-identical results to serial ones, provided every solve owns its Problem
+///    (and so its controller, tasks, cost terms and collision data; a movement problem built
+///    per request does). tests/optim/parallel_test.cc checks it.
+///  - Ipopt 3.11.9 with MUMPS (Debian 12) keeps global state and is not re-entrant: two solves
+///    at once in one process crash. SolveIpopt therefore holds one process-wide lock for the
+///    whole solve, so Ipopt solves from several threads run one after another (correct, not
+///    parallel). To solve with Ipopt in parallel, use worker processes.
 #include "solver/optim/problem.h"
 
 #include <map>
@@ -23,8 +72,8 @@
 
 namespace motif::opt {
 
-enum class SolveStatus { kConverged, kIterationLimit, kTimeLimit, kFailed, kInvalidInput };
-/// "converged", "iteration limit", "time limit", "failed", "invalid input".
+enum class SolveStatus { kConverged, kIterationLimit, kTimeLimit, kFailed, kInvalidInput, kStalled };
+/// "converged", "iteration limit", "time limit", "failed", "invalid input", "stalled".
 const char* SolveStatusName(SolveStatus status);
 
 struct SolverOptions {
@@ -32,9 +81,7 @@ struct SolverOptions {
   int max_iterations = 200;       ///< Ipopt iterations; NLopt: objective evaluations
   double time_limit = 0.0;        ///< wall-clock seconds, 0 = none
   double tolerance = 1e-8;        ///< relative tolerance on the cost (and Ipopt's tol)
-  /// Extra backend options, passed through verbatim: Ipopt option names (numbers, integers
-  /// and strings are told apart by the text), or for NLopt "xtol_rel", "ftol_abs",
-  /// "initial_step".
+  /// Extra backend options from the backend's allow-list (header), values as text.
   std::map<std::string, std::string> extra;
   bool record_history = true;     ///< keep the cost after every iteration
 };
@@ -61,12 +108,15 @@ std::string CanonicalBackendName(const std::string& name);
 /// True for the derivative-free baselines.
 bool IsDerivativeFree(const std::string& name);
 
-/// Solves `problem` from x0. Throws nothing for solver trouble (see the status); returns
-/// status invalid input for a wrong-sized or non-finite x0, crossed bounds or an unknown
-/// backend, with the message naming what was wrong.
+/// Checks options.name, the limits and every extra option against the backend's allow-list;
+/// throws InputError naming the first bad one.
+void ValidateSolverOptions(const SolverOptions& options);
+
+/// Solves `problem` from x0 (clamped into the bounds). Solver trouble is a status; bad input
+/// (header) throws InputError; exceptions from the problem's evaluations propagate.
 SolveResult Solve(Problem& problem, const Eigen::VectorXd& x0, const SolverOptions& options);
 
-// Backend entry points (used by Solve; options.name already canonical, x0 checked).
+// Backend entry points (used by Solve; options validated and canonical, x0 checked).
 SolveResult SolveIpopt(Problem& problem, const Eigen::VectorXd& x0, const SolverOptions& options);
 SolveResult SolveNlopt(Problem& problem, const Eigen::VectorXd& x0, const SolverOptions& options);
 

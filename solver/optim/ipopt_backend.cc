@@ -1,5 +1,6 @@
 // Ipopt adapter: translates Problem to Ipopt's TNLP (bounds only, no constraints,
 // limited-memory Hessian) and Ipopt's outcome to SolveResult. Adds nothing to the problem.
+// One process-wide lock serialises every Ipopt solve (backend.h, "Solving in parallel").
 #include "solver/optim/backend.h"
 
 #include "model/error.h"
@@ -10,6 +11,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <exception>
+#include <mutex>
 
 namespace motif::opt {
 namespace {
@@ -84,11 +87,8 @@ class Adapter : public Ipopt::TNLP {
                              Ipopt::IpoptCalculatedQuantities*) override {
     iterations_ = iter;
     if (options_.record_history) history_.push_back(obj_value);
-    if (options_.time_limit > 0 && Elapsed() > options_.time_limit) {
-      time_out_ = true;
-      return false;
-    }
-    return true;
+    if (options_.time_limit > 0 && Elapsed() > options_.time_limit) time_out_ = true;
+    return !Stopped();
   }
 
   void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number*, const Number*, Index,
@@ -109,21 +109,33 @@ class Adapter : public Ipopt::TNLP {
   std::chrono::steady_clock::time_point start_;
   Eigen::VectorXd f_x_, g_x_, grad_, best_x_, final_x_;
   double f_ = 0, best_f_ = INFINITY, final_f_ = 0;
-  bool have_f_ = false, have_g_ = false, have_final_ = false, time_out_ = false;
+  bool have_f_ = false, have_g_ = false, have_final_ = false, time_out_ = false, non_finite_ = false;
   int iterations_ = 0;
   std::vector<double> history_;
   std::string error_;
+  std::exception_ptr exception_;  // thrown by the problem: rethrown by SolveIpopt
+
+  bool Stopped() const { return time_out_ || non_finite_ || exception_; }
 
  private:
+  // Runs one evaluation unless the solve is to stop: at the time limit (checked before every
+  // evaluation), after a non-finite cost (a failed solve) or after an exception of the
+  // problem's (rethrown after Ipopt returns). A false return makes Ipopt back off; the next
+  // intermediate_callback then ends the solve.
   template <class F>
   bool Guard(F&& f) {
+    if (!Stopped() && options_.time_limit > 0 && Elapsed() > options_.time_limit) time_out_ = true;
+    if (Stopped()) return false;
     try {
       f();
       return true;
-    } catch (const std::exception& e) {
-      error_ = e.what();  // Ipopt treats a failed evaluation as an invalid point and backs off
-      return false;
+    } catch (const NonFiniteCost& e) {
+      error_ = e.what();
+      non_finite_ = true;
+    } catch (...) {
+      exception_ = std::current_exception();
     }
+    return false;
   }
   void Track(const Eigen::VectorXd& x, double f) {
     if (f < best_f_) {
@@ -134,6 +146,7 @@ class Adapter : public Ipopt::TNLP {
 };
 
 bool SetOption(Ipopt::IpoptApplication& app, const std::string& key, const std::string& value) {
+  // Validated against the allow-list already (backend.cc): integers, numbers, or words.
   char* end = nullptr;
   const long iv = std::strtol(value.c_str(), &end, 10);
   if (end && *end == '\0' && !value.empty()) return app.Options()->SetIntegerValue(key, static_cast<Index>(iv));
@@ -142,9 +155,16 @@ bool SetOption(Ipopt::IpoptApplication& app, const std::string& key, const std::
   return app.Options()->SetStringValue(key, value);
 }
 
+std::mutex& IpoptMutex() {
+  static std::mutex m;
+  return m;
+}
+
 }  // namespace
 
 SolveResult SolveIpopt(Problem& problem, const Eigen::VectorXd& x0, const SolverOptions& options) {
+  // Ipopt 3.11.9 + MUMPS is not re-entrant: one solve at a time in this process.
+  const std::lock_guard<std::mutex> lock(IpoptMutex());
   SolveResult r;
   r.solver = "ipopt";
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
@@ -154,12 +174,8 @@ SolveResult SolveIpopt(Problem& problem, const Eigen::VectorXd& x0, const Solver
   app->Options()->SetIntegerValue("max_iter", options.max_iterations);
   app->Options()->SetNumericValue("tol", options.tolerance);
   for (const auto& [key, value] : options.extra)
-    if (!SetOption(*app, key, value)) {
-      r.status = SolveStatus::kInvalidInput;
-      r.message = "Ipopt rejected option '" + key + "' = '" + value + "'";
-      r.x = x0;
-      return r;
-    }
+    if (!SetOption(*app, key, value))
+      throw InputError("solver option '" + key + "' = '" + value + "' rejected by Ipopt");
   if (app->Initialize() != Ipopt::Solve_Succeeded) {
     r.status = SolveStatus::kFailed;
     r.message = "Ipopt failed to initialise";
@@ -169,34 +185,40 @@ SolveResult SolveIpopt(Problem& problem, const Eigen::VectorXd& x0, const Solver
   Ipopt::SmartPtr<Adapter> nlp = new Adapter(problem, x0, options);
   const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
   r.wall_time_s = nlp->Elapsed();
+  if (nlp->exception_) std::rethrow_exception(nlp->exception_);
   r.iterations = nlp->iterations_;
   r.history = nlp->history_;
-  switch (status) {
-    case Ipopt::Solve_Succeeded:
-      r.status = SolveStatus::kConverged;
-      r.message = "Ipopt: optimal solution found";
-      break;
-    case Ipopt::Solved_To_Acceptable_Level:
-      r.status = SolveStatus::kConverged;
-      r.message = "Ipopt: solved to acceptable level";
-      break;
-    case Ipopt::Maximum_Iterations_Exceeded:
-      r.status = SolveStatus::kIterationLimit;
-      r.message = "Ipopt: maximum number of iterations exceeded";
-      break;
-    case Ipopt::Maximum_CpuTime_Exceeded:
-      r.status = SolveStatus::kTimeLimit;
-      r.message = "Ipopt: maximum CPU time exceeded";
-      break;
-    case Ipopt::User_Requested_Stop:
-      r.status = nlp->time_out_ ? SolveStatus::kTimeLimit : SolveStatus::kFailed;
-      r.message = nlp->time_out_ ? "Ipopt: stopped at the time limit" : "Ipopt: stopped";
-      break;
-    default:
-      r.status = SolveStatus::kFailed;
-      r.message = "Ipopt: return status " + std::to_string(static_cast<int>(status));
-      if (!nlp->error_.empty()) r.message += " (" + nlp->error_ + ")";
-      break;
+  if (nlp->non_finite_) {
+    // Stopped by a non-finite cost, whatever Ipopt made of the failed evaluations after it.
+    r.status = SolveStatus::kFailed;
+    r.message = "Ipopt: stopped, " + nlp->error_;
+  } else if (nlp->time_out_) {
+    r.status = SolveStatus::kTimeLimit;
+    r.message = "Ipopt: stopped at the time limit";
+  } else {
+    switch (status) {
+      case Ipopt::Solve_Succeeded:
+        r.status = SolveStatus::kConverged;
+        r.message = "Ipopt: optimal solution found";
+        break;
+      case Ipopt::Solved_To_Acceptable_Level:
+        r.status = SolveStatus::kConverged;
+        r.message = "Ipopt: solved to acceptable level";
+        break;
+      case Ipopt::Maximum_Iterations_Exceeded:
+        r.status = SolveStatus::kIterationLimit;
+        r.message = "Ipopt: maximum number of iterations exceeded";
+        break;
+      case Ipopt::Maximum_CpuTime_Exceeded:
+        r.status = SolveStatus::kTimeLimit;
+        r.message = "Ipopt: maximum CPU time exceeded";
+        break;
+      default:
+        r.status = SolveStatus::kFailed;
+        r.message = "Ipopt: return status " + std::to_string(static_cast<int>(status));
+        if (!nlp->error_.empty()) r.message += " (" + nlp->error_ + ")";
+        break;
+    }
   }
   // Report Ipopt's final point when it has one, else the best point it evaluated.
   if (nlp->have_final_ && r.status != SolveStatus::kFailed) {

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <exception>
 
 namespace motif::opt {
 namespace {
@@ -15,14 +16,24 @@ namespace {
 struct Context {
   Problem* problem;
   bool record;
+  double time_limit;  // 0: none
+  std::chrono::steady_clock::time_point start;
   Eigen::VectorXd x, grad, best_x;
   double best_f = INFINITY;
   std::vector<double> history;
   std::string error;
+  bool time_out = false, non_finite = false;
+  std::exception_ptr exception;  // thrown by the problem: rethrown by SolveNlopt
 };
 
+// The time limit is checked before every evaluation (NLopt's own maxtime only after one).
 double Objective(unsigned n, const double* x, double* grad, void* data) {
   auto* c = static_cast<Context*>(data);
+  if (c->time_limit > 0 &&
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - c->start).count() > c->time_limit) {
+    c->time_out = true;
+    throw nlopt::forced_stop();
+  }
   c->x = Eigen::Map<const Eigen::VectorXd>(x, n);
   try {
     const double f = c->problem->Evaluate(c->x, grad ? &c->grad : nullptr);
@@ -33,10 +44,13 @@ double Objective(unsigned n, const double* x, double* grad, void* data) {
     }
     if (c->record) c->history.push_back(c->best_f);
     return f;
-  } catch (const std::exception& e) {
+  } catch (const NonFiniteCost& e) {
     c->error = e.what();
-    throw nlopt::forced_stop();
+    c->non_finite = true;
+  } catch (...) {
+    c->exception = std::current_exception();
   }
+  throw nlopt::forced_stop();
 }
 
 nlopt::algorithm Algorithm(const std::string& name) {
@@ -61,26 +75,18 @@ SolveResult SolveNlopt(Problem& problem, const Eigen::VectorXd& x0, const Solver
   if (options.time_limit > 0) opt.set_maxtime(options.time_limit);
   opt.set_ftol_rel(options.tolerance);
   for (const auto& [key, value] : options.extra) {
-    char* end = nullptr;
-    const double v = std::strtod(value.c_str(), &end);
-    const bool number = end && *end == '\0' && !value.empty();
-    if (!number || (key != "xtol_rel" && key != "ftol_abs" && key != "xtol_abs" && key != "initial_step")) {
-      r.status = SolveStatus::kInvalidInput;
-      r.message = "NLopt option '" + key + "' = '" + value +
-                  "' not understood (expected xtol_rel, xtol_abs, ftol_abs or initial_step with a number)";
-      r.x = x0;
-      return r;
-    }
+    // Validated against the allow-list already (backend.cc).
+    const double v = std::strtod(value.c_str(), nullptr);
     if (key == "xtol_rel") opt.set_xtol_rel(v);
     if (key == "xtol_abs") opt.set_xtol_abs(v);
     if (key == "ftol_abs") opt.set_ftol_abs(v);
     if (key == "initial_step") opt.set_initial_step(v);
   }
-  Context ctx{&problem, options.record_history, {}, {}, x0, INFINITY, {}, {}};
+  const auto start = std::chrono::steady_clock::now();
+  Context ctx{&problem, options.record_history, options.time_limit, start, {}, {}, x0, INFINITY, {}, {}};
   opt.set_min_objective(Objective, &ctx);
   std::vector<double> x(x0.data(), x0.data() + n);
   double f = NAN;
-  const auto start = std::chrono::steady_clock::now();
   nlopt::result res = nlopt::FAILURE;
   try {
     res = opt.optimize(x, f);
@@ -93,8 +99,10 @@ SolveResult SolveNlopt(Problem& problem, const Eigen::VectorXd& x0, const Solver
     res = nlopt::FAILURE;
   }
   r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (ctx.exception) std::rethrow_exception(ctx.exception);
   r.iterations = problem.evaluations();
   r.history = ctx.history;
+  if (ctx.time_out) res = nlopt::MAXTIME_REACHED;
   switch (res) {
     case nlopt::SUCCESS:
     case nlopt::STOPVAL_REACHED:
@@ -104,8 +112,9 @@ SolveResult SolveNlopt(Problem& problem, const Eigen::VectorXd& x0, const Solver
       r.message = "NLopt: converged (code " + std::to_string(static_cast<int>(res)) + ")";
       break;
     case nlopt::ROUNDOFF_LIMITED:
-      r.status = SolveStatus::kConverged;
-      r.message = "NLopt: stopped by round-off (result usable)";
+      // The method could not make progress for round-off: its convergence test did not pass.
+      r.status = SolveStatus::kStalled;
+      r.message = "NLopt: stopped by round-off before its convergence test passed (ROUNDOFF_LIMITED)";
       break;
     case nlopt::MAXEVAL_REACHED:
       r.status = SolveStatus::kIterationLimit;
@@ -117,8 +126,9 @@ SolveResult SolveNlopt(Problem& problem, const Eigen::VectorXd& x0, const Solver
       break;
     default:
       r.status = SolveStatus::kFailed;
-      r.message = "NLopt: failed (code " + std::to_string(static_cast<int>(res)) + ")";
-      if (!ctx.error.empty()) r.message += ": " + ctx.error;
+      r.message = ctx.non_finite ? "NLopt: stopped, " + ctx.error
+                                 : "NLopt: failed (code " + std::to_string(static_cast<int>(res)) + ")";
+      if (!ctx.non_finite && !ctx.error.empty()) r.message += ": " + ctx.error;
       break;
   }
   if (std::isfinite(ctx.best_f)) {

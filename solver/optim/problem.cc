@@ -2,6 +2,7 @@
 
 #include "model/error.h"
 
+#include <cmath>
 #include <limits>
 
 namespace motif::opt {
@@ -25,8 +26,12 @@ double Problem::Evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad) {
     grad->resize(num_variables());
   }
   const double f = DoEvaluate(x, grad);
-  if (!std::isfinite(f)) throw InputError("problem '" + name() + "': the cost is not finite");
-  if (grad && !grad->allFinite()) throw InputError("problem '" + name() + "': the gradient is not finite");
+  if (!std::isfinite(f))
+    throw NonFiniteCost("problem '" + name() + "': the cost is not finite (evaluation " +
+                        std::to_string(evaluations_) + ")");
+  if (grad && !grad->allFinite())
+    throw NonFiniteCost("problem '" + name() + "': the gradient is not finite (evaluation " +
+                        std::to_string(evaluations_) + ")");
   return f;
 }
 

@@ -9,14 +9,25 @@
 ///
 /// Evaluate() is the checked, non-virtual entry point: it rejects a wrong-sized or
 /// non-finite x with InputError, counts evaluations, and reports a non-finite cost or
-/// gradient as InputError naming the problem (a backend turns that into status "failed").
+/// gradient as NonFiniteCost naming the problem and the evaluation (a backend turns that into
+/// status "failed": it is the solve that failed, not the input).
+///
+/// Gradient convention: Evaluate writes ∇f(x) into *grad (resized to n); it is the one place
+/// that overwrites, because it is the problem's result. Cost terms below it add (residual.h).
 #include <Eigen/Core>
 
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
 
 namespace motif::opt {
+
+/// The cost or its gradient came out NaN or infinite at some x: a failed solve, not bad input.
+class NonFiniteCost : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 class Problem {
  public:

@@ -1,12 +1,14 @@
-// Every backend runs the same canonical problems; statuses for limits, bad input and a
-// problem that returns NaN.
+// Every backend runs the same canonical problems; statuses for limits and a problem that
+// returns NaN; bad input, bad options and a throwing problem are exceptions.
 #include "model/error.h"
 #include "solver/optim/backend.h"
 #include "solver/optim/canonical.h"
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <stdexcept>
 
 namespace motif::opt {
 namespace {
@@ -40,8 +42,11 @@ TEST_P(Backends, SolveCanonicalProblems) {
       continue;
     }
     // MMA and COBYLA reach the Rosenbrock minima (to ~1e-7) only at the evaluation limit.
+    // BOBYQA at this tolerance ends with NLopt's ROUNDOFF_LIMITED next to the minimum: status
+    // "stalled" (not converged: its own test did not pass), the point still checked below.
     const bool slow_method = name == "mma" || name == "cobyla";
-    EXPECT_TRUE(r.status == SolveStatus::kConverged || (slow_method && r.status == SolveStatus::kIterationLimit))
+    EXPECT_TRUE(r.status == SolveStatus::kConverged || (slow_method && r.status == SolveStatus::kIterationLimit) ||
+                (name == "bobyqa" && r.status == SolveStatus::kStalled))
         << what;
     const double x_tol = IsDerivativeFree(name) ? 1e-3 : 1e-4;
     EXPECT_LT((r.x - c.solution).cwiseAbs().maxCoeff(), x_tol) << what;
@@ -59,16 +64,24 @@ TEST_P(Backends, IterationLimitIsAStatus) {
   EXPECT_TRUE(r.x.allFinite());
 }
 
-TEST_P(Backends, InvalidInputIsAStatus) {
+TEST_P(Backends, InvalidInputThrows) {
   CanonicalProblem c = Rosenbrock(2);
   SolverOptions o;
   o.name = GetParam();
-  EXPECT_EQ(Solve(*c.problem, Eigen::VectorXd::Zero(3), o).status, SolveStatus::kInvalidInput);
+  EXPECT_THROW(Solve(*c.problem, Eigen::VectorXd::Zero(3), o), InputError);
   Eigen::VectorXd nan = c.x0;
   nan[0] = NAN;
-  const SolveResult r = Solve(*c.problem, nan, o);
-  EXPECT_EQ(r.status, SolveStatus::kInvalidInput);
-  EXPECT_NE(r.message.find("NaN"), std::string::npos) << r.message;
+  try {
+    Solve(*c.problem, nan, o);
+    ADD_FAILURE() << "no exception for a NaN start";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("NaN"), std::string::npos) << e.what();
+  }
+  o.max_iterations = 0;
+  EXPECT_THROW(Solve(*c.problem, c.x0, o), InputError);
+  o.max_iterations = 10;
+  o.tolerance = NAN;
+  EXPECT_THROW(Solve(*c.problem, c.x0, o), InputError);
 }
 
 // A cost that turns NaN away from the start: the backend must report failure (or stop
@@ -87,17 +100,81 @@ class NanProblem final : public Problem {
   }
 };
 
-TEST_P(Backends, NonFiniteCostIsReportedNotThrown) {
+TEST_P(Backends, NonFiniteCostIsAFailedSolve) {
   NanProblem p;
   SolverOptions o;
   o.name = GetParam();
   o.max_iterations = 200;
   SolveResult r;
   EXPECT_NO_THROW(r = Solve(p, Eigen::Vector2d(0, 0), o));
-  EXPECT_NE(r.status, SolveStatus::kConverged) << r.message;
+  EXPECT_EQ(r.status, SolveStatus::kFailed) << r.message;
+  EXPECT_NE(r.message.find("not finite"), std::string::npos) << r.message;
   EXPECT_TRUE(r.x.allFinite());
   EXPECT_TRUE(std::isfinite(r.cost));
   EXPECT_LE(r.x.sum(), 0.5 + 1e-12);
+}
+
+// A problem that throws (a bug or bad data inside an evaluation): not swallowed.
+class ThrowingProblem final : public Problem {
+ public:
+  std::string name() const override { return "throws"; }
+  int num_variables() const override { return 2; }
+  Eigen::VectorXd lower_bounds() const override { return Eigen::VectorXd::Constant(2, -5.0); }
+  Eigen::VectorXd upper_bounds() const override { return Eigen::VectorXd::Constant(2, 5.0); }
+
+ protected:
+  double DoEvaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad) override {
+    if (++calls_ == 4) throw std::out_of_range("table lookup out of range");
+    // Rosenbrock: no backend is done within three evaluations.
+    const double a = 1 - x[0], b = x[1] - x[0] * x[0];
+    if (grad) *grad = Eigen::Vector2d(-2 * a - 400 * x[0] * b, 200 * b);
+    return a * a + 100 * b * b;
+  }
+
+ private:
+  int calls_ = 0;
+};
+
+TEST_P(Backends, ExceptionsFromTheProblemPropagate) {
+  ThrowingProblem p;
+  SolverOptions o;
+  o.name = GetParam();
+  EXPECT_THROW(Solve(p, Eigen::Vector2d(-3, 4), o), std::out_of_range);
+}
+
+// Each evaluation takes 30 ms; a 0.2 s limit must stop the solve within one evaluation of it.
+class SlowProblem final : public Problem {
+ public:
+  explicit SlowProblem(CanonicalProblem c) : c_(std::move(c)) {}
+  std::string name() const override { return "slow_" + c_.problem->name(); }
+  int num_variables() const override { return c_.problem->num_variables(); }
+  Eigen::VectorXd lower_bounds() const override { return c_.problem->lower_bounds(); }
+  Eigen::VectorXd upper_bounds() const override { return c_.problem->upper_bounds(); }
+
+ protected:
+  double DoEvaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad) override {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(30);
+    while (std::chrono::steady_clock::now() < until) {
+    }
+    return c_.problem->Evaluate(x, grad);
+  }
+
+ private:
+  CanonicalProblem c_;
+};
+
+TEST_P(Backends, TimeLimitOvershootsByAtMostOneEvaluation) {
+  SlowProblem p(Rosenbrock(6));
+  SolverOptions o;
+  o.name = GetParam();
+  o.max_iterations = 100000;
+  o.tolerance = 1e-14;
+  o.time_limit = 0.2;
+  const SolveResult r = Solve(p, Rosenbrock(6).x0, o);
+  EXPECT_EQ(r.status, SolveStatus::kTimeLimit) << r.message;
+  // One evaluation is 30 ms; 60 ms of slack for the backend's own work on a loaded machine.
+  EXPECT_LT(r.wall_time_s, 0.2 + 0.03 + 0.06) << r.message;
+  EXPECT_TRUE(r.x.allFinite());
 }
 
 INSTANTIATE_TEST_SUITE_P(All, Backends, ::testing::ValuesIn(BackendNames()),
@@ -110,20 +187,63 @@ TEST(BackendNames, AliasesAndUnknown) {
   CanonicalProblem c = Rosenbrock(2);
   SolverOptions o;
   o.name = "snopt";
-  const SolveResult r = Solve(*c.problem, c.x0, o);
-  EXPECT_EQ(r.status, SolveStatus::kInvalidInput);
-  EXPECT_NE(r.message.find("snopt"), std::string::npos);
+  try {
+    Solve(*c.problem, c.x0, o);
+    ADD_FAILURE() << "unknown backend accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("snopt"), std::string::npos);
+  }
 }
 
-TEST(BackendOptions, IpoptOptionsPassThroughAndBadOnesAreInvalidInput) {
+TEST(BackendOptions, AllowedOptionsPassThrough) {
   CanonicalProblem c = Rosenbrock(2);
   SolverOptions o;
   o.name = "ipopt";
   o.extra["limited_memory_max_history"] = "12";
   o.extra["mu_strategy"] = "adaptive";
+  o.extra["max_soc"] = "0";
   EXPECT_EQ(Solve(*c.problem, c.x0, o).status, SolveStatus::kConverged);
-  o.extra["no_such_option"] = "1";
-  EXPECT_EQ(Solve(*c.problem, c.x0, o).status, SolveStatus::kInvalidInput);
+  SolverOptions n;
+  n.name = "lbfgs";
+  n.extra["xtol_rel"] = "1e-10";
+  n.extra["initial_step"] = "0.1";
+  EXPECT_EQ(Solve(*c.problem, c.x0, n).status, SolveStatus::kConverged);
+}
+
+// Every refusal is an InputError whose message names the option.
+void ExpectRefused(const std::string& backend, const std::string& key, const std::string& value) {
+  CanonicalProblem c = Rosenbrock(2);
+  SolverOptions o;
+  o.name = backend;
+  o.extra[key] = value;
+  try {
+    Solve(*c.problem, c.x0, o);
+    ADD_FAILURE() << backend << " accepted " << key << " = " << value;
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("'" + key + "'"), std::string::npos) << e.what();
+  }
+}
+
+TEST(BackendOptions, UnknownFileWritingLimitOverridingAndOutOfRangeOptionsAreRefused) {
+  ExpectRefused("ipopt", "no_such_option", "1");
+  ExpectRefused("ipopt", "output_file", "/tmp/ipopt.out");
+  ExpectRefused("ipopt", "file_print_level", "5");
+  ExpectRefused("ipopt", "print_level", "5");
+  ExpectRefused("ipopt", "max_iter", "107");
+  ExpectRefused("ipopt", "max_cpu_time", "1000");
+  ExpectRefused("ipopt", "tol", "1e-3");
+  ExpectRefused("ipopt", "mu_strategy", "sometimes");
+  ExpectRefused("ipopt", "limited_memory_max_history", "12.5");
+  ExpectRefused("ipopt", "limited_memory_max_history", "0");
+  ExpectRefused("ipopt", "acceptable_tol", "nan");
+  ExpectRefused("ipopt", "acceptable_tol", "1e-4x");
+  ExpectRefused("lbfgs", "maxeval", "100000");
+  ExpectRefused("lbfgs", "maxtime", "1000");
+  ExpectRefused("lbfgs", "ftol_rel", "0.1");
+  ExpectRefused("slsqp", "initial_step", "-1");
+  ExpectRefused("mma", "ftol_abs", "1e400");
+  ExpectRefused("bobyqa", "xtol_rel", "NaN");
+  ExpectRefused("cobyla", "mu_strategy", "adaptive");  // an Ipopt option for NLopt
 }
 
 }  // namespace

@@ -253,7 +253,7 @@ SceneObject Object(const Json& j, const std::string& entry) {
   SceneObject o;
   o.name = j["name"].get<std::string>();
   const std::string where = entry + " (" + Quote(o.name) + ")";
-  CheckKeys(j, where, {"name", "role", "shapes", "pose", "parent", "grasp", "saliency", "mass"});
+  CheckKeys(j, where, {"name", "role", "shapes", "pose", "parent", "grasp", "saliency", "mass", "symmetry"});
   if (o.name == "world") Fail(where, "the name \"world\" is reserved for the root frame");
 
   if (j.contains("role")) {
@@ -286,6 +286,13 @@ SceneObject Object(const Json& j, const std::string& entry) {
       Fail(where + ": \"saliency\"", "expected a number in [0, 1], got " + FormatDouble(o.saliency));
   }
   if (j.contains("mass")) o.mass = Positive(j, "mass", where);
+  if (j.contains("symmetry")) {
+    const std::string sym = j["symmetry"].is_string() ? j["symmetry"].get<std::string>() : "";
+    if (sym == "none") o.symmetry = ObjectSymmetry::kNone;
+    else if (sym == "axial") o.symmetry = ObjectSymmetry::kAxial;
+    else if (sym == "spherical") o.symmetry = ObjectSymmetry::kSpherical;
+    else Fail(where + ": \"symmetry\"", "expected \"none\", \"axial\" or \"spherical\", got " + j["symmetry"].dump());
+  }
   return o;
 }
 

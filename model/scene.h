@@ -21,7 +21,10 @@
 ///                    where a hand's <side>_grasp frame goes to hold it; z = approach
 ///                    direction, y = jaw opening, as in the humanoid)
 ///         "saliency": 0.0 .. 1.0,                    (default 0)
-///         "mass": kg                                 (default 0.2)
+///         "mass": kg,                                (default 0.2)
+///         "symmetry": "none" | "axial" | "spherical" (default "none": shape symmetry about the
+///                    object frame, axial = about its z axis; it decides the task frame a
+///                    movement relative to this object is learnt in, solver/learning/task_space.h)
 ///       }, ... ] }
 ///
 /// Poses: "xyz" defaults to 0; "rpy" as in URDF (R = Rz(yaw)·Ry(pitch)·Rx(roll)); "quat" must
@@ -41,6 +44,8 @@
 
 namespace motif {
 
+enum class ObjectSymmetry { kNone, kAxial, kSpherical };
+
 struct SceneObject {
   std::string name;
   std::string role = "object";        ///< "object", "obstacle" or "table"
@@ -50,6 +55,7 @@ struct SceneObject {
   std::optional<Iso3> X_OGrasp;       ///< grasp frame in the object frame
   double saliency = 0.0;
   double mass = 0.2;
+  ObjectSymmetry symmetry = ObjectSymmetry::kNone;
 };
 
 struct Scene {

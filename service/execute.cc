@@ -273,15 +273,7 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
   // Who carries what at the start of the movement (as the session: L1 in the hand, plus "attach").
   l1_ = s_.links->body(0);
   l2_ = s_.links->body(1);
-  const int hand = model_.BodyIndex(r.hand, "hand body");
-  attach_.emplace_back(l1_, hand);
-  for (const auto& [body, parent] : r.attach) {
-    const int b = model_.BodyIndex(body, "body to attach"), p = model_.BodyIndex(parent, "parent to attach to");
-    if (b == l1_)
-      attach_.front().second = p;
-    else
-      attach_.emplace_back(b, p);
-  }
+  attach_ = s_.attach;  // resolved by the movement layer (hands named through the robot description)
   std::set<int> carried;
   for (const auto& [b, p] : attach_) {
     carried.insert(b);

@@ -32,6 +32,8 @@ void WriteSolvePlot(const nlohmann::json& r, const std::string& path) {
   fig.title = r.value("name", "") + ": " + r.value("solver", "") + ", " + r.value("status", "") +
               " (cost " + std::to_string(r["initial_cost"]["total"].get<double>()) + " -> " +
               std::to_string(r["cost"]["total"].get<double>()) + ")";
+  // Task components are in L2's task frame (solver/learning/task_space.h), as the primitive's.
+  if (tt.contains("frame") && tt["frame"].is_string()) fig.title += "; task frame " + tt["frame"].get<std::string>();
   fig.columns = 3;
   const auto& comps = tt["components"];
   const auto& vias = r["viapoints"];

@@ -22,6 +22,8 @@ struct LearnCliOptions {
   std::string name;
   std::string polar = "auto";
   std::string axis = "auto";
+  std::string scene;           // declares L2's symmetry (task frame)
+  std::string l2_symmetry;     // overrides the scene's
   int components = 0;
   int max_components = 20;
   int steps = 100;
@@ -111,6 +113,14 @@ int RunLearn(const LearnCliOptions& o) {
       else space.axis = o.axis == "x" ? 0 : o.axis == "y" ? 1 : 2;
     }
   }
+  // L2's task frame follows its declared symmetry (solver/learning/task_space.h).
+  if (!o.scene.empty() && !o.l2.empty()) {
+    const Scene scene = LoadScene(o.scene);
+    const auto it = std::find_if(scene.objects.begin(), scene.objects.end(), [&](const SceneObject& so) { return so.name == o.l2; });
+    if (it == scene.objects.end()) throw InputError("--scene: '" + o.scene + "' has no object '" + o.l2 + "' (--l2)");
+    space.l2_symmetry = it->symmetry;
+  }
+  if (!o.l2_symmetry.empty()) space.l2_symmetry = ParseSymmetry(o.l2_symmetry, "--l2-symmetry");
   LearnResult r = LearnFromTrajectories(ProjectDemonstrations(demos, space, set.source), space, options, set.source);
   r.segmented = segmented;
   SavePrimitive(r.primitive, o.output);
@@ -152,6 +162,8 @@ Runner Setup(CLI::App& app) {
   app.add_option("--polar", o->polar,
                  "polar angles of an axis of L1 as extra task components: auto (if L1 turns by > 20 deg), on, off");
   app.add_option("--axis", o->axis, "axis of L1 for the polar angles: auto, x, y or z");
+  app.add_option("--scene", o->scene, "scene of the demonstrations: L2's declared symmetry sets the task frame");
+  app.add_option("--l2-symmetry", o->l2_symmetry, "task frame of L2: none, axial or spherical (overrides --scene)");
   return [o] { return RunLearn(*o); };
 }
 

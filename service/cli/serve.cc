@@ -63,7 +63,7 @@ int RunServe(const ServeOptions& o) {
   } else {
     so.server_id = o.id;
   }
-  so.catalogue.AddRobot("humanoid", DefaultRobotPath());
+  so.catalogue.AddRobot("humanoid", movement::DefaultRobotDescriptionPath());
   for (const std::string& r : o.robots) {
     const auto eq = r.find('=');
     if (eq == std::string::npos || eq == 0 || eq + 1 == r.size())

@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <unistd.h>
 
 namespace motif::cli {
 namespace {
@@ -17,6 +18,7 @@ struct SolveOptions {
   std::string output;
   std::string plot;
   bool json = false;
+  const CLI::Option* solver_option = nullptr;  // to tell --solver '' from no --solver
 };
 
 void PrintSummary(const nlohmann::json& r) {
@@ -28,24 +30,58 @@ void PrintSummary(const nlohmann::json& r) {
   for (auto it = r["cost"].begin(); it != r["cost"].end(); ++it)
     std::printf("%-14s %14.6g %14.6g\n", it.key().c_str(), r["initial_cost"].value(it.key(), 0.0), it->get<double>());
   auto num = [&](const char* k) { return r[k].is_number() ? r[k].get<double>() : INFINITY; };
-  std::printf("\nclearance %.4f m optimised, %.4f m initial (required %.4f m)\n", num("min_clearance"),
-              num("initial_min_clearance"), r.value("clearance", 0.0));
+  if (r["min_clearance"].is_number())
+    std::printf("\nclearance %.4f m optimised, %.4f m initial (required %.4f m)\n", num("min_clearance"),
+                num("initial_min_clearance"), r.value("clearance", 0.0));
+  else
+    std::printf("\nclearance: no obstacle pair in the cost (required %.4f m)\n", r.value("clearance", 0.0));
+  if (r["check"].is_object())
+    std::printf("re-check  %s over %d pairs: tightest %s-%s %.4f m at t = %.2f s (required %.4f m%s)\n",
+                r["check"].value("held", false) ? "held" : "FAILED", r["check"].value("pairs", 0),
+                r["check"].value("body_a", "").c_str(), r["check"].value("body_b", "").c_str(),
+                r["check"]["distance"].is_number() ? r["check"]["distance"].get<double>() : INFINITY,
+                r["check"].value("time", 0.0), r["check"].value("required", 0.0),
+                r["check"].value("intended_contact", false) ? ", intended contact" : "");
   std::printf("joint-limit margin %.4f\n", num("joint_limit_margin"));
   const auto& st = r["stats"];
   std::printf("iterations %d, evaluations %d, gradients %d, wall time %.3f s\n", st.value("iterations", 0),
               st.value("evaluations", 0), st.value("gradient_evaluations", 0), st.value("wall_time_s", 0.0));
 }
 
+// While alive, whatever the solvers print to stdout (Ipopt's log at any print_level) goes to
+// stderr instead, so stdout carries only our own output (valid JSON with --json).
+class StdoutToStderr {
+ public:
+  StdoutToStderr() {
+    std::fflush(stdout);
+    saved_ = ::dup(STDOUT_FILENO);
+    if (saved_ >= 0) ::dup2(STDERR_FILENO, STDOUT_FILENO);
+  }
+  ~StdoutToStderr() {
+    std::fflush(stdout);
+    if (saved_ >= 0) {
+      ::dup2(saved_, STDOUT_FILENO);
+      ::close(saved_);
+    }
+  }
+  StdoutToStderr(const StdoutToStderr&) = delete;
+  StdoutToStderr& operator=(const StdoutToStderr&) = delete;
+
+ private:
+  int saved_ = -1;
+};
+
 int RunSolve(const SolveOptions& o) {
   nlohmann::json result;
   try {
     MovementRequest request = LoadRequest(o.request);
-    if (!o.solver.empty()) UseBackend(request, o.solver);
+    if (o.solver_option && o.solver_option->count() > 0) UseBackend(request, o.solver);
     if (!o.gradient.empty()) {
       if (o.gradient != "adjoint" && o.gradient != "finite-difference")
         throw InputError("--gradient: expected adjoint or finite-difference, got '" + o.gradient + "'");
       request.gradient = o.gradient == "adjoint" ? opt::GradientMode::kAdjoint : opt::GradientMode::kFiniteDifference;
     }
+    StdoutToStderr solver_logs;
     auto session = BuildSession(request);
     result = SolveRequest(*session);
   } catch (const InputError& e) {
@@ -71,7 +107,7 @@ int RunSolve(const SolveOptions& o) {
 Runner Setup(CLI::App& app) {
   auto o = std::make_shared<SolveOptions>();
   app.add_option("request", o->request, "request JSON file (see service/movement_request.h)")->required();
-  app.add_option("--solver", o->solver, "backend: ipopt, slsqp, mma, lbfgs, bobyqa, cobyla (overrides the request)");
+  o->solver_option = app.add_option("--solver", o->solver, "backend: ipopt, slsqp, mma, lbfgs, bobyqa, cobyla (overrides the request)");
   app.add_option("--gradient", o->gradient, "adjoint or finite-difference (overrides the request)");
   app.add_option("-o,--output", o->output, "also write the result JSON to this file");
   app.add_option("--plot", o->plot, "also write an SVG: task trajectories in the mu +/- 2 sigma tube, clearance, cost per iteration");

@@ -290,7 +290,8 @@ int Client::WaitForServers(int count, double timeout_s) {
 }
 
 std::string RobotName(const std::string& urdf_path) {
-  if (urdf_path.empty() || urdf_path == DefaultRobotPath()) return "";
+  if (urdf_path.empty() || urdf_path == DefaultRobotPath() || urdf_path == movement::DefaultRobotDescriptionPath())
+    return "";
   return std::filesystem::path(urdf_path).stem().string();
 }
 

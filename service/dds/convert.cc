@@ -199,7 +199,7 @@ std::string DefaultPrimitiveDirectory() { return std::string(MOTIF_SERVICE_DIR) 
 
 void Catalogue::AddRobot(const std::string& name, const std::string& urdf) {
   robots[name] = urdf;
-  models[name] = std::make_shared<const Model>(LoadUrdf(urdf));
+  models[name] = std::make_shared<const Model>(movement::LoadRobot(urdf)->model);
 }
 
 void Catalogue::AddPrimitives(const std::string& dir) {
@@ -306,7 +306,7 @@ void RequestToIdl(const MovementRequest& r, const RequestHeader& h, motif_Moveme
   out->weights = {r.w_imitation, r.w_collision, r.w_joint_limits, r.w_final, r.w_smoothness};
   out->margin = r.margin;
   out->clearance = r.clearance;
-  Put(out->collision, r.collision);
+  Put(out->collision, movement::CollisionPolicyName(r.collision));
   out->bound_position = r.bound_position;
   out->bound_angle = r.bound_angle;
   Put(out->solver.name, r.solver.name);
@@ -597,11 +597,10 @@ MovementRequest ValidateIdl(const motif_MovementRequest& in, const Catalogue& ca
       if (m.FindCoordinate(n) < 0) throw InputError(Field(src, "q0") + ": unknown joint '" + n + "'");
     for (const auto& [n, v] : r.scene.q0)
       if (m.FindCoordinate(n) < 0) throw InputError(Field(src, "scene.q0") + ": unknown joint '" + n + "'");
-    if (!bodies.count(r.hand)) throw InputError(Field(src, "hand") + ": unknown body '" + r.hand + "'");
-    for (const auto& [b, p] : r.attach) {
+    // Hands (and attach parents) may be hand names of the robot description: the movement
+    // layer checks them when the session is built.
+    for (const auto& [b, p] : r.attach)
       if (!bodies.count(b)) throw InputError(Field(src, "attach") + ": unknown body '" + b + "'");
-      if (!bodies.count(p)) throw InputError(Field(src, "attach") + ": '" + b + "': unknown parent '" + p + "'");
-    }
   }
   return r;
 }

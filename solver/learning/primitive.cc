@@ -88,6 +88,7 @@ std::string FormatPrimitive(const Primitive& p) {
   task["frame"] = p.task.l2.empty() ? "world" : "L2";
   task["components"] = p.task.ComponentNames();
   if (p.task.polar) task["polar_axis"] = p.task.AxisName();
+  if (!p.task.l2.empty() && p.task.l2_symmetry != Symmetry::kNone) task["l2_symmetry"] = SymmetryName(p.task.l2_symmetry);
   j["task"] = task;
   j["duration"] = p.duration;
   j["steps"] = p.steps();
@@ -161,12 +162,23 @@ Primitive ParsePrimitive(const std::string& json_text, const std::string& source
   } else if (names != position) {
     r.Fail("task.components", "[\"x\", \"y\", \"z\"] or [\"x\", \"y\", \"z\", \"theta\", \"phi\"]");
   }
+  if (task.contains("l2_symmetry")) {
+    const json& sym = task.at("l2_symmetry");
+    if (!sym.is_string() || (sym != "none" && sym != "axial" && sym != "spherical"))
+      r.Fail("task.l2_symmetry", "\"none\", \"axial\" or \"spherical\"");
+    p.task.l2_symmetry = ParseSymmetry(sym.get<std::string>(), "task.l2_symmetry");
+  }
   const int d = p.task.dim();
 
   p.duration = r.Number(r.Field(j, "duration", ""), "duration");
   if (!(p.duration > 0.0)) r.Fail("duration", "a positive number of seconds");
+  // Integers are range-checked before narrowing (2^32 + 100 must not become 100).
+  auto integer_in = [](const json& v, long long lo, long long hi) {
+    if (v.is_number_unsigned()) return v.get<unsigned long long>() <= static_cast<unsigned long long>(hi);
+    return v.is_number_integer() && v.get<long long>() >= lo && v.get<long long>() <= hi;
+  };
   const json& steps_json = r.Field(j, "steps", "");
-  if (!steps_json.is_number_integer() || steps_json.get<long long>() < 2) r.Fail("steps", "an integer ≥ 2");
+  if (!integer_in(steps_json, 2, 1000000) || steps_json.get<long long>() < 2) r.Fail("steps", "an integer in [2, 1000000]");
   const int n = static_cast<int>(steps_json.get<long long>());
   const Eigen::VectorXd time = r.Vec(r.Field(j, "time", ""), n, "time");
   for (int k = 0; k < n; ++k) {
@@ -199,14 +211,14 @@ Primitive ParsePrimitive(const std::string& json_text, const std::string& source
     p.gmm.covariances.push_back(r.Covariance(covs[k], d + 1, "gmm.covariances[" + std::to_string(k) + "]", true));
   }
   const json& demos = r.Field(j, "demos", "");
-  if (!demos.is_number_integer() || demos.get<long long>() < 1) r.Fail("demos", "a positive integer");
+  if (!integer_in(demos, 1, 1000000000) || demos.get<long long>() < 1) r.Fail("demos", "an integer in [1, 10^9]");
   p.demos = static_cast<int>(demos.get<long long>());
   if (j.contains("bic") && j["bic"].is_object()) {
     const json& b = j["bic"];
     if (b.contains("components") && b.contains("values") && b["components"].is_array() && b["values"].is_array() &&
         b["components"].size() == b["values"].size()) {
       for (std::size_t i = 0; i < b["components"].size(); ++i) {
-        if (!b["components"][i].is_number_integer() || !b["values"][i].is_number()) break;
+        if (!integer_in(b["components"][i], 1, 1000000) || !b["values"][i].is_number()) break;
         p.bic_components.push_back(b["components"][i].get<int>());
         p.bic_values.push_back(b["values"][i].get<double>());
       }

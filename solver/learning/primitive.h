@@ -8,7 +8,9 @@
 ///       "task": { "linked_objects": {"L1": "cup_red", "L2": "cup_blue"},   (no "L2": world)
 ///                 "frame": "L2" | "world",
 ///                 "components": ["x", "y", "z"] or ["x", "y", "z", "theta", "phi"],
-///                 "polar_axis": "x" | "y" | "z" },                       (only with theta/phi)
+///                 "polar_axis": "x" | "y" | "z",                         (only with theta/phi)
+///                 "l2_symmetry": "none" | "axial" | "spherical" },       (default none: the task
+///                                    frame of L2, task_space.h; written only when not none)
 ///       "duration": 3.02,                 mean duration of the demonstrations (s)
 ///       "steps": N,
 ///       "time": [s_0 … s_{N−1}],          normalised times, s_k = k/(N−1) ∈ [0, 1]

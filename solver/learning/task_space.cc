@@ -19,6 +19,50 @@ std::vector<std::string> TaskSpace::ComponentNames() const {
 
 std::string TaskSpace::AxisName() const { return axis == 0 ? "x" : axis == 1 ? "y" : "z"; }
 
+const char* SymmetryName(Symmetry s) {
+  switch (s) {
+    case Symmetry::kNone: return "none";
+    case Symmetry::kAxial: return "axial";
+    case Symmetry::kSpherical: return "spherical";
+  }
+  return "?";
+}
+
+Symmetry ParseSymmetry(const std::string& name, const std::string& where) {
+  for (Symmetry s : {Symmetry::kNone, Symmetry::kAxial, Symmetry::kSpherical})
+    if (name == SymmetryName(s)) return s;
+  throw InputError(where + ": expected \"none\", \"axial\" or \"spherical\", got \"" + name + "\"");
+}
+
+double TaskFrameHeading(Symmetry s, const Eigen::Isometry3d& X_W2, const Eigen::Vector3d& p_W1) {
+  const Eigen::Vector3d d = p_W1 - X_W2.translation();
+  const Eigen::Vector3d a = s == Symmetry::kAxial ? Eigen::Vector3d(X_W2.linear().transpose() * d) : d;
+  if (s == Symmetry::kNone || std::hypot(a.x(), a.y()) < 1e-3) return 0.0;
+  return std::atan2(a.y(), a.x());
+}
+
+Eigen::Matrix3d TaskFrameRotation(Symmetry s, const Eigen::Matrix3d& R_W2, double heading) {
+  const Eigen::Matrix3d Rz = Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  switch (s) {
+    case Symmetry::kNone: return R_W2;
+    case Symmetry::kAxial: return R_W2 * Rz;
+    case Symmetry::kSpherical: return Rz;
+  }
+  return R_W2;
+}
+
+std::vector<bool> TaskSpace::AngleComponents() const {
+  std::vector<bool> out;
+  for (const std::string& n : ComponentNames()) out.push_back(n == "theta" || n == "phi");
+  return out;
+}
+
+std::vector<bool> TaskSpace::WrappedComponents() const {
+  std::vector<bool> out;
+  for (const std::string& n : ComponentNames()) out.push_back(n == "phi");
+  return out;
+}
+
 namespace {
 
 // Pose of L2 at time t (identity for the world).
@@ -41,9 +85,11 @@ TaskTrajectory ProjectDemonstration(const Demonstration& demo, const TaskSpace& 
   out.t.resize(n);
   out.x.resize(n, d);
   std::vector<bool> defined(n, true);
+  const Symmetry symmetry = l2 ? space.l2_symmetry : Symmetry::kNone;
+  const double heading = TaskFrameHeading(symmetry, ReferencePose(l2, l1.t[0]), l1.p[0]);
   for (int i = 0; i < n; ++i) {
     const Eigen::Isometry3d X_W2 = ReferencePose(l2, l1.t[i]);
-    const Eigen::Matrix3d R_2W = X_W2.linear().transpose();
+    const Eigen::Matrix3d R_2W = TaskFrameRotation(symmetry, X_W2.linear(), heading).transpose();
     out.t[i] = l1.t[i] - l1.t.front();
     out.x.block<1, 3>(i, 0) = (R_2W * (l1.p[i] - X_W2.translation())).transpose();
     if (!space.polar) continue;

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sys/wait.h>
 
 namespace {
@@ -105,6 +106,41 @@ TEST(Request, MissingFilesAndFieldsAreNamed) {
   j["scene"] = "/nonexistent/scene.json";
   ExpectInvalid(Solve(j.dump()), "/nonexistent/scene.json");
 }
+
+TEST(Request, EffectiveDurationIsChecked) {
+  // Without "duration" the primitive's is used: it is checked too (1e-9 s would give no step).
+  nlohmann::json j = nlohmann::json::parse(Request());
+  nlohmann::json p = nlohmann::json::parse(std::ifstream(std::string(MOTIF_SOURCE_DIR) + "/service/requests/stack.primitive.json"));
+  p["duration"] = 1e-9;
+  j["primitive"] = p;
+  ExpectInvalid(Solve(j.dump()), "duration");
+  j["duration"] = 0.004;  // given: in range, but less than one step of dt = 0.01
+  ExpectInvalid(Solve(j.dump()), "no rollout step");
+}
+
+TEST(Request, WideIntegersAreRangeCheckedNotNarrowed) {
+  // 2^63 would wrap to -2^63, 2^32 + 100 to 100.
+  ExpectInvalid(Solve(Request("seed", "9223372036854775808")), "seed");
+  nlohmann::json j = nlohmann::json::parse(Request());
+  j["solver"]["max_iterations"] = 4294967396ULL;
+  ExpectInvalid(Solve(j.dump()), "max_iterations");
+  j = nlohmann::json::parse(Request());
+  j["viapoints"] = 4294967300ULL;
+  ExpectInvalid(Solve(j.dump()), "viapoints");
+  j = nlohmann::json::parse(Request());
+  nlohmann::json p = nlohmann::json::parse(std::ifstream(std::string(MOTIF_SOURCE_DIR) + "/service/requests/stack.primitive.json"));
+  p["steps"] = 4294967396ULL;
+  j["primitive"] = p;
+  ExpectInvalid(Solve(j.dump()), "steps");
+  // The extremes of a 64-bit seed are fine and come back unchanged.
+  j = nlohmann::json::parse(Request());
+  j["seed"] = std::numeric_limits<long long>::min();
+  j["solver"]["max_iterations"] = 1;
+  const SolveRun r = Solve(j.dump());
+  EXPECT_EQ(nlohmann::json::parse(r.out)["seed"].get<long long>(), std::numeric_limits<long long>::min()) << r.out.substr(0, 200);
+}
+
+TEST(Request, EmptySolverOptionIsAnError) { ExpectInvalid(Solve(Request(), "--solver ''"), "--solver"); }
 
 TEST(Request, GoodRequestConvergesWithExitZero) {
   const SolveRun r = Solve(Request(), "--solver lbfgs");

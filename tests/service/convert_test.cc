@@ -22,7 +22,7 @@ RequestHeader Header(const std::string& id) {
 
 Catalogue TestCatalogue() {
   Catalogue c;
-  c.AddRobot("humanoid", DefaultRobotPath());
+  c.AddRobot("humanoid", movement::DefaultRobotDescriptionPath());
   c.AddPrimitives(DefaultPrimitiveDirectory());
   c.AddScenes(SceneDirectory());
   return c;

@@ -397,11 +397,12 @@ void Movement::PairDistances(const std::vector<int>& pairs, const Eigen::MatrixX
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const CollisionPair& pair = collision_->pairs()[pairs[k]];
     if (!carried(pair.body_a) && !carried(pair.body_b)) continue;
-    // What a carried object stands on at the start, until it is first clear of it; L1 on L2
-    // at the end, from the last time it is clear of L2.
+    // What a carried object stands on at the start, until it is first clear of it; what L1 is
+    // put down on at the end, from the last time it is clear of it.
     for (int t = 0; t < n && d(k, t) < c; ++t) required(k, t) = -kContactTolerance;
-    const bool l1_l2 = (pair.body_a == l1_ && pair.body_b == l2_) || (pair.body_a == l2_ && pair.body_b == l1_);
-    if (l1_l2 && l2_ != 0)
+    // (Where L1 is put down: on L2 when stacking, on the table beside L2 when placing.)
+    const bool l1 = pair.body_a == l1_ || pair.body_b == l1_;
+    if (l1)
       for (int t = n - 1; t >= 0 && d(k, t) < c; --t) required(k, t) = -kContactTolerance;
   }
 }

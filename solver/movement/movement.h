@@ -33,8 +33,8 @@
 ///       pairs with every scene object (L2, the table, the others). The contacts the task
 ///       intends are exempt from the clearance but may not penetrate by more than
 ///       kContactTolerance: a carried object with what it stands on at the start, until it
-///       first gets clear of it, and L1 with L2 at the end, from the last time it is clear of
-///       L2 on;
+///       first gets clear of it, and L1 with what it is put down on at the end (L2 when
+///       stacking, the table when placing), from the last time it is clear of it on;
 ///     - every joint within its limits (margin ≥ 0), reported per joint group naming the joint.
 ///     Otherwise the status is kClearance or kJointLimit and the message says which pair, when,
 ///     by how much. A start q0 must put each carrying hand's grasp frame at its object's grasp

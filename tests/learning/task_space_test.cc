@@ -22,7 +22,7 @@ TEST(TaskSpace, PositionOfL1InTheFrameOfARotatedL2) {
     d.objects["l1"].Add(i, p2 + Eigen::Vector3d(1.0, 0.0, 0.1 * i), Eigen::Quaterniond::Identity());
     d.objects["l2"].Add(i, p2, q2);
   }
-  const TaskSpace s{"l1", "l2", false, 2};
+  const TaskSpace s{"l1", "l2", Symmetry::kNone, false, 2};
   const TaskTrajectory tr = ProjectDemonstration(d, s, "mem");
   ASSERT_EQ(tr.size(), 3);
   EXPECT_EQ(tr.x.cols(), 3);
@@ -47,7 +47,7 @@ TEST(TaskSpace, L2IsInterpolatedAtL1sSampleTimes) {
   d.objects["l1"].Add(1.0, Eigen::Vector3d(1, 0, 0), Eigen::Quaterniond::Identity());
   d.objects["l2"].Add(0.0, Eigen::Vector3d(0, 0, 0), Eigen::Quaterniond::Identity());
   d.objects["l2"].Add(1.0, Eigen::Vector3d(0.4, 0, 0), Eigen::Quaterniond::Identity());
-  const TaskTrajectory tr = ProjectDemonstration(d, {"l1", "l2", false, 2}, "mem");
+  const TaskTrajectory tr = ProjectDemonstration(d, {"l1", "l2", Symmetry::kNone, false, 2}, "mem");
   EXPECT_NEAR(tr.x(1, 0), 0.8, 1e-12);
   EXPECT_NEAR(tr.x(2, 0), 0.6, 1e-12);
 }
@@ -62,7 +62,7 @@ TEST(TaskSpace, PolarAnglesOfTheTippedAxisAndPoleHandling) {
     d.objects["l1"].Add(0.1 * i, Eigen::Vector3d::Zero(), q2 * q21);
     d.objects["l2"].Add(0.1 * i, Eigen::Vector3d::Zero(), q2);
   }
-  TaskSpace s{"l1", "l2", true, 2};
+  TaskSpace s{"l1", "l2", Symmetry::kNone, true, 2};
   const TaskTrajectory tr = ProjectDemonstration(d, s, "mem");
   ASSERT_EQ(tr.x.cols(), 5);
   for (int i = 0; i <= 20; ++i) {
@@ -81,7 +81,7 @@ TEST(TaskSpace, AzimuthIsUnwrappedAndAlignedAcrossDemos) {
       const double yaw = (170.0 + 0.5 * i) * M_PI / 180.0 + (k == 1 ? 2 * M_PI * 3 : 0.0);
       demos[k].objects["l1"].Add(0.1 * i, Eigen::Vector3d::Zero(), Rz(yaw));
     }
-  TaskSpace s{"l1", "", true, 0};
+  TaskSpace s{"l1", "", Symmetry::kNone, true, 0};
   const std::vector<TaskTrajectory> tr = ProjectDemonstrations(demos, s, "mem");
   for (int k = 0; k < 2; ++k) {
     EXPECT_NEAR(tr[k].x(0, 3), M_PI / 2, 1e-9);
@@ -121,13 +121,13 @@ TEST(TaskSpace, MissingObjectOrTooFewSamplesIsAnInputError) {
   d.first_line = 17;
   d.objects["l1"].Add(0.0, Eigen::Vector3d::Zero(), Eigen::Quaterniond::Identity());
   try {
-    ProjectDemonstration(d, {"l1", "l2", false, 2}, "f.csv");
+    ProjectDemonstration(d, {"l1", "l2", Symmetry::kNone, false, 2}, "f.csv");
     FAIL();
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("f.csv:17:"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("'l2'"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(ProjectDemonstration(d, {"l1", "", false, 2}, "f.csv"), InputError);
+  EXPECT_THROW(ProjectDemonstration(d, {"l1", "", Symmetry::kNone, false, 2}, "f.csv"), InputError);
 }
 
 }  // namespace

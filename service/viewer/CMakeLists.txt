@@ -18,7 +18,7 @@ if(NOT MOTIF_THREE_DIR)
   set(MOTIF_THREE_DIR /usr/share/javascript/three)
 endif()
 
-add_library(motif_viewer STATIC stl.cc view_data.cc page.cc ${MOTIF_VIEWER_ASSET_CC})
+add_library(motif_viewer STATIC stl.cc view_parts.cc view_data.cc record_view.cc page.cc ${MOTIF_VIEWER_ASSET_CC})
 target_link_libraries(motif_viewer PUBLIC motif_service PRIVATE motif_warnings)
 target_compile_definitions(motif_viewer PRIVATE MOTIF_THREE_DIR="${MOTIF_THREE_DIR}"
                                                 MOTIF_REQUEST_DIR="${PROJECT_SOURCE_DIR}/service/requests")

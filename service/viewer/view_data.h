@@ -1,32 +1,35 @@
 #pragma once
 /// The data a viewer page shows, built from what `motif view` is given.
 ///
-/// Inputs (ReadViewInput tells them apart by content, not by name):
-///   - a `motif solve` result (service/movement_request.h, SolveRequest): a kinematic rollout.
-///     The scene is rebuilt from its request: `--request`, or else the shipped request of the
-///     result's "name" (service/requests/<name>.json).
-///   - a folder: the one solve result in it (*.json). More than one, or none, is an error that
-///     lists what was found.
+/// Inputs (told apart by content, not by name):
+///   - a `motif solve` result (service/movement_request.h, SolveRequest): a kinematic rollout;
+///   - a `motif execute --record` file (service/execute.h, "format": "motif-execution-record"):
+///     measured joints and object poses from the Bullet simulation, phases, clearance;
+///   - a folder (an experiment's output): its one record, or else its one solve result (*.json);
+///     anything else is an error that lists what was found.
+/// The scene is rebuilt from the request: `--request`, or else the shipped request of the
+/// input's "name" (service/requests/<name>.json).
 ///
 /// Page data (JSON object, "format": "motif-view 1"); lengths m, times s, poses
 /// [x, y, z, qw, qx, qy, qz] (unit quaternion) of a body frame in the world:
-///   "name", "kind" ("solve"), "source", "summary": {"status", "solver", "cost", "initial_cost",
-///      "min_clearance", "initial_min_clearance", "clearance"},
+///   "name", "kind" ("solve" | "record"), "source", "summary": {"lines": [text]},
 ///   "camera": {"position", "target", "fov" (vertical, degrees)}: the opening view, z up,
 ///   "bodies": [{"name", "role" ("robot" | "table" | "object" | "obstacle"), "slot" ("L1", "L2"
-///      or ""), "carried" (bool: hangs from the robot), "track" (index into frames.poses),
+///      or ""), "carried" (bool: held by the robot), "track" (index into frames.poses),
 ///      "visual": [shape], "collision": [shape]}],
 ///      shape: {"type": "box" | "sphere" | "cylinder" | "capsule" | "mesh", "size" (Geometry
 ///      convention, model/model.h; mesh: scale), "pose" (in the body frame), "color" [r,g,b,a],
 ///      "mesh": index into "meshes"},
 ///   "meshes": [{"source", "positions": [9 per triangle, mesh units]}],
 ///   "frames": {"t": [F], "poses": [track][F × 7 flat] (a static body: 7 numbers)},
-///   "task": {"frame": index into bodies of L2 (-1: the world), "t": [N], "x", "initial_x",
-///      "mean", "std": [N × 3] of L1's position in L2's frame (μ and √diag Σ of the primitive),
-///      "via": {"t": [K], "optimised": [K × 3], "initial": [K × 3]}}   (absent when the primitive
-///      has no position part),
-///   "clearance": {"t": [N], "initial": [N], "optimised": [N] (null: no pair), "required"},
-///   "nodes": [{"name", "t0", "t1"}]: state-chart nodes over time (absent when unknown),
+///   "task": {"frame": index into bodies of L2 (-1: the world), "label", "t": [N], "x": [N × 3]
+///      L1's position in L2's frame (optimised, or measured), "initial_x" (solve only, with
+///      "initial_label"), "mean", "std": [M × 3] μ and √diag Σ of the primitive's position part,
+///      "via": {"t": [K], "optimised": [K × 3], "initial": [K × 3]} (empty for a record)}
+///      (absent when the primitive has no position part),
+///   "clearance": {"t": [N], "values": [N] (null: no pair), "initial" (solve only), "label",
+///      "required"},
+///   "nodes": [{"name", "t0", "t1"}]: state-chart nodes (a record's phases) over time,
 ///   "decimation": {"input_frames", "frames", "task_samples"}, "warnings": [text].
 /// Frames are decimated to at most `max_frames`, and to at most `max_rate` per second of
 /// movement, evenly in time, first and last kept; the page interpolates between them.
@@ -53,6 +56,12 @@ nlohmann::json BuildViewData(const std::string& input, const ViewOptions& option
 /// Page data of a parsed solve result, with the request that produced it. `source` names the
 /// result in messages.
 nlohmann::json ViewDataFromResult(const nlohmann::json& result, const std::string& source,
+                                  const MovementRequest& request, const ViewOptions& options);
+
+/// Page data of a parsed execution record (`motif execute --record`, service/execute.h): the
+/// measured joints and object poses over time, L1's executed path in L2's frame in the
+/// primitive's μ ± 2σ tube, the measured clearance, the phases as state-chart nodes.
+nlohmann::json ViewDataFromRecord(const nlohmann::json& record, const std::string& source,
                                   const MovementRequest& request, const ViewOptions& options);
 
 /// The frame indices kept out of `times` (non-decreasing): evenly in time, at most

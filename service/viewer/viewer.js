@@ -209,7 +209,7 @@
   if (task) {
     taskParts.tube = sigmaTube(task.mean, task.std);
     taskParts.mean = pathTube(task.mean, 0.0015, 0x3b82c4, 0.9);
-    taskParts.initial = pathTube(task.initial_x, 0.0025, 0x8a8a8a, 1.0);
+    if (task.initial_x) taskParts.initial = pathTube(task.initial_x, 0.0025, 0x8a8a8a, 1.0);
     taskParts.optimised = pathTube(task.x, 0.0035, 0xd62780, 1.0);
     taskParts.via = new THREE.Group();
     taskParts.via.add(markers(task.via.optimised, 0.011, 0xd62780));
@@ -237,11 +237,7 @@
   // ---- info panel: summary, legend, toggles ----
   function fmt(v, digits) { return typeof v === "number" ? v.toFixed(digits) : "–"; }
   document.getElementById("name").textContent = data.name;
-  var s = data.summary || {}, lines = [];
-  lines.push((data.kind === "solve" ? "kinematic rollout" : data.kind) + " · " + (s.status || "") + (s.solver ? " · " + s.solver : ""));
-  if (s.cost !== undefined) lines.push("cost " + fmt(s.initial_cost, 3) + " → " + fmt(s.cost, 3));
-  if (s.min_clearance !== undefined)
-    lines.push("clearance " + fmt(s.initial_min_clearance, 3) + " → " + fmt(s.min_clearance, 3) + " m (required " + fmt(s.clearance, 3) + ")");
+  var lines = ((data.summary || {}).lines || []).slice();
   (data.warnings || []).forEach(function (w) { lines.push("⚠ " + w); });
   document.getElementById("summary").innerHTML = lines.map(function (l) {
     var d = document.createElement("div"); d.className = "row"; d.textContent = l; return d.outerHTML;
@@ -267,10 +263,12 @@
   toggle("table and objects", "", true, function (on) { setAll(visualGroups.other, on); });
   toggle("collision geometry", "#ff8c00", options.collision === "1", function (on) { setAll(collisionGroups, on); });
   if (task) {
-    toggle("optimised path (L1 in L2)", "#d62780", true, function (on) { taskParts.optimised.visible = on; cursor.visible = on; });
-    toggle("initial path (primitive mean via-points)", "#8a8a8a", true, function (on) { taskParts.initial.visible = on; });
+    toggle(task.label || "path (L1 in L2)", "#d62780", true, function (on) { taskParts.optimised.visible = on; cursor.visible = on; });
+    if (taskParts.initial)
+      toggle(task.initial_label || "initial path", "#8a8a8a", true, function (on) { taskParts.initial.visible = on; });
     toggle("μ ± 2σ of the primitive", "#3b82c4", true, function (on) { taskParts.tube.visible = on; taskParts.mean.visible = on; });
-    toggle("via-points (optimised, initial)", "#d62780", true, function (on) { taskParts.via.visible = on; });
+    if (task.via.optimised.length)
+      toggle("via-points (optimised, initial)", "#d62780", true, function (on) { taskParts.via.visible = on; });
   }
   toggle("labels", "", true, function (on) { labels.forEach(function (l) { l.el.style.display = on ? "" : "none"; }); });
 
@@ -326,7 +324,7 @@
     var p = sizeCanvas(clearanceCanvas), ctx = p.ctx, w = p.w, h = p.h, top = 6, bottom = h - 16;
     ctx.clearRect(0, 0, w, h);
     var lo = Math.min(0, c.required), hi = c.required;
-    [c.optimised, c.initial].forEach(function (v) { v.forEach(function (x) { if (x !== null) { lo = Math.min(lo, x); hi = Math.max(hi, x); } }); });
+    [c.values, c.initial || []].forEach(function (v) { v.forEach(function (x) { if (x !== null) { lo = Math.min(lo, x); hi = Math.max(hi, x); } }); });
     hi = hi + 0.05 * (hi - lo || 1);
     function y(v) { return bottom - (bottom - top) * (v - lo) / (hi - lo); }
     ctx.strokeStyle = "#c9ced6"; ctx.lineWidth = 1;
@@ -336,6 +334,7 @@
     ctx.fillText(lo.toFixed(3), plotLeft - 4, bottom);
     ctx.save(); ctx.translate(12, (top + bottom) / 2); ctx.rotate(-Math.PI / 2); ctx.textAlign = "center";
     ctx.fillText("clearance m", 0, 0); ctx.restore();
+    if (c.label) { ctx.textAlign = "left"; ctx.fillStyle = "#556"; ctx.fillText(c.label, plotLeft + 5, bottom - 4); }
     ctx.textAlign = "left";
     ctx.fillText(t0.toFixed(2) + " s", plotLeft, h - 3);
     ctx.textAlign = "right";
@@ -352,11 +351,11 @@
       ctx.stroke(); ctx.setLineDash([]);
     }
     line(c.t.map(function () { return c.required; }), "#d33", [5, 4], 1);
-    line(c.initial, "#8a8a8a", [4, 3], 1.5);
-    line(c.optimised, "#d62780", [], 2);
+    if (c.initial) line(c.initial, "#8a8a8a", [4, 3], 1.5);
+    line(c.values, "#d62780", [], 2);
     var X = timeToX(now, w);
     ctx.strokeStyle = "#111"; ctx.lineWidth = 1; ctx.beginPath(); ctx.moveTo(X, top); ctx.lineTo(X, bottom); ctx.stroke();
-    var k = nearest(c.t, now), val = c.optimised[k];
+    var k = nearest(c.t, now), val = c.values[k];
     ctx.textAlign = X > w - 160 ? "right" : "left"; ctx.fillStyle = "#111";
     ctx.fillText((val === null ? "–" : val.toFixed(4) + " m") + "  (required " + c.required.toFixed(3) + ")",
                  X + (X > w - 160 ? -5 : 5), top + 11);

@@ -24,7 +24,7 @@ namespace {
 
 using json = nlohmann::json;
 
-constexpr int kFrames = 4;  // at t_a, at t_b, at t_a without the robot, broken
+constexpr int kFrames = 5;  // at t_a, at t_b, at t_a without the robot, broken, a record at t_a
 constexpr int kFrameWidth = 1000, kFrameHeight = 700;
 constexpr int kPanelHeight = 150;  // page.html: the slider panel under the 3-D view
 constexpr int kViewHeight = kFrameHeight - kPanelHeight;
@@ -146,6 +146,11 @@ class ViewBrowser : public ::testing::Test {
     const std::string page = Read(*dir_ / "page.html");
     data_ = PageData(page);
     ASSERT_TRUE(data_.is_object());
+    // The page of an execution record (the same movement in the record format).
+    Write(*dir_ / "run.record.json", RecordFromResult(nlohmann::json::parse(Read(StackObstacleResult()))).dump());
+    const RunResult record = Motif("view " + *dir_ / "run.record.json" + " -q -o " + *dir_ / "record.html");
+    ASSERT_EQ(record.status, 0) << record.output;
+    record_data_ = PageData(Read(*dir_ / "record.html"));
     std::string broken = page;
     const std::string format = "\"format\":\"motif-view 1\"";
     broken.replace(broken.find(format), format.size(), "\"format\":\"motif-view 0\"");
@@ -157,7 +162,8 @@ class ViewBrowser : public ::testing::Test {
     std::string harness = "<!DOCTYPE html><html><body style=\"margin:0;overflow:hidden\">";
     const std::string frames[kFrames] = {"page.html#t=" + std::to_string(times_[0]),
                                          "page.html#t=" + std::to_string(times_[1]),
-                                         "page.html#robot=0&t=" + std::to_string(times_[0]), "broken.html"};
+                                         "page.html#robot=0&t=" + std::to_string(times_[0]), "broken.html",
+                                         "record.html#t=" + std::to_string(times_[0])};
     for (int i = 0; i < kFrames; ++i)
       harness += "<iframe src=\"" + frames[i] + "\" style=\"position:absolute;top:0;left:" +
                  std::to_string(i * kFrameWidth) + "px;width:" + std::to_string(kFrameWidth) +
@@ -221,14 +227,14 @@ class ViewBrowser : public ::testing::Test {
   }
 
   static TempDir* dir_;
-  static json data_;
+  static json data_, record_data_;
   static std::string log_;
   static int status_;
   static Image shot_;
   static double times_[2];
 };
 TempDir* ViewBrowser::dir_ = nullptr;
-json ViewBrowser::data_;
+json ViewBrowser::data_, ViewBrowser::record_data_;
 std::string ViewBrowser::log_;
 int ViewBrowser::status_ = -1;
 Image ViewBrowser::shot_;
@@ -262,6 +268,22 @@ TEST_F(ViewBrowser, PagesLoadWithoutJavaScriptErrors) {
     EXPECT_EQ(l.find("rror"), std::string::npos) << l;
   }
   EXPECT_EQ(ready, 3) << log_;
+}
+
+TEST_F(ViewBrowser, RecordPageLoadsAndDrawsTheRobot) {
+  ASSERT_EQ(status_, 0) << log_;
+  int ready = 0;
+  for (const std::string& l : ConsoleLines(log_, "record.html")) {
+    ready += l.find("motif-view ready") != std::string::npos;
+    EXPECT_EQ(l.find("Uncaught"), std::string::npos) << l;
+    EXPECT_EQ(l.find("motif-view error"), std::string::npos) << l;
+  }
+  EXPECT_EQ(ready, 1) << log_;
+  ASSERT_EQ(shot_.width, kFrames * kFrameWidth) << log_;
+  // Same movement, same opening view: the robot box of the solve page holds the robot here too.
+  EXPECT_GT(DrawnShare(shot_, 4, RobotBox(times_[0]).Clipped()), 0.25);
+  for (int i = 0; i < 3; ++i)
+    EXPECT_NEAR(record_data_["camera"]["position"][i].get<double>(), data_["camera"]["position"][i].get<double>(), 1e-3);
 }
 
 TEST_F(ViewBrowser, BrokenPageReportsItsError) {

@@ -154,7 +154,8 @@ TEST_F(ViewCli, TaskPathInL2FrameFollowsTheCarriedCup) {
   // Clearance over time, with the required value.
   const json& c = data_["clearance"];
   ASSERT_TRUE(c.is_object());
-  EXPECT_EQ(c["optimised"].size(), c["t"].size());
+  EXPECT_EQ(c["values"].size(), c["t"].size());
+  EXPECT_EQ(c["initial"].size(), c["t"].size());
   EXPECT_DOUBLE_EQ(c["required"].get<double>(), 0.02);
 }
 
@@ -302,6 +303,71 @@ TEST_F(ViewCli, StlVisualMeshesAreInlined) {
   EXPECT_EQ(mesh_shapes, 1);
 }
 
+// ---- execution records (motif execute --record, format in service/execute.h) ----
+
+TEST_F(ViewCli, RecordShowsMeasuredPosesPathAndPhases) {
+  TempDir d("record");
+  const json result = json::parse(Read(result_));
+  const json record = RecordFromResult(result);
+  Write(d / "run.record.json", record.dump());
+  const RunResult r = Motif("view " + d / "run.record.json" + " -o " + d / "page.html");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const json data = PageData(Read(d / "page.html"));
+  ASSERT_TRUE(data.is_object());
+  EXPECT_EQ(data["kind"], "record");
+  EXPECT_EQ(BodyNamed(data, "cup_red")["carried"], true);
+  EXPECT_EQ(BodyNamed(data, "cup_red")["slot"], "L1");
+  ASSERT_EQ(data["nodes"].size(), 2u);
+  EXPECT_EQ(data["nodes"][1]["name"], "hold");
+  EXPECT_NE(data["summary"]["lines"].dump().find("placement 4.0 mm, tilt 1.5°"), std::string::npos) << data["summary"];
+  // The cup is drawn where the record puts it.
+  const json& frames = data["frames"]["t"];
+  const json& track = data["frames"]["poses"][BodyNamed(data, "cup_red")["track"].get<int>()];
+  for (std::size_t f = 0; f < frames.size(); f += 7) {
+    std::size_t i = 0;
+    while (record["frames"][i]["t"].get<double>() < frames[f].get<double>() - 1e-6) ++i;
+    const json& p = record["frames"][i]["objects"][1];
+    EXPECT_NEAR(PoseAt(track, static_cast<int>(f)).translation().x(), p[0].get<double>(), 2e-4);
+    EXPECT_NEAR(PoseAt(track, static_cast<int>(f)).translation().z(), p[2].get<double>(), 2e-4);
+  }
+  // L1 in L2 from the measured poses is the rollout's task trajectory.
+  const json& x = data["task"]["x"];
+  ASSERT_EQ(x.size(), result["task_trajectory"]["x"].size());
+  double worst = 0;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    for (int c = 0; c < 3; ++c)
+      worst = std::max(worst, std::abs(x[i][c].get<double>() - result["task_trajectory"]["x"][i][c].get<double>()));
+  EXPECT_LT(worst, 2e-4);
+  EXPECT_FALSE(data["task"].contains("initial_x"));
+  EXPECT_EQ(data["clearance"]["values"].size(), x.size());
+
+  // A folder with a record and a result shows the record.
+  fs::copy_file(result_, d / "result.json");
+  const RunResult folder = Motif("view " + d.path().string() + " -q -o " + d / "folder.html");
+  ASSERT_EQ(folder.status, 0) << folder.output;
+  EXPECT_EQ(PageData(Read(d / "folder.html"))["kind"], "record");
+
+  // Bad records.
+  auto expect = [&](const json& bad, const std::string& needle) {
+    Write(d / "bad.json", bad.dump());
+    const RunResult b = Motif("view " + d / "bad.json" + " -o " + d / "bad.html");
+    EXPECT_EQ(b.status, 2) << b.output;
+    EXPECT_NE(b.output.find(needle), std::string::npos) << b.output;
+  };
+  json bad = record;
+  bad["version"] = 2;
+  expect(bad, "\"version\": expected 1, got 2");
+  bad = record;
+  bad["objects"][3] = "cup_purple";
+  expect(bad, "\"objects\"[3]: 'cup_purple' is not an object of the scene");
+  bad = record;
+  bad["frames"][4]["objects"][1][3] = 2.0;
+  expect(bad, "\"frames\"[4]: \"objects\"[1] (cup_red): expected a unit quaternion");
+  bad = record;
+  bad["frames"][9]["q"].erase(0);
+  expect(bad, "\"frames\"[9]: \"q\": expected 23 numbers, got 22");
+}
+
 // ---- bad input: exit status 2 and a message naming the thing ----
 
 TEST_F(ViewCli, BadInputExitsTwoNamingTheProblem) {
@@ -346,11 +412,11 @@ TEST_F(ViewCli, BadInputExitsTwoNamingTheProblem) {
   expect(d / "invalid.json", "the result has no trajectory (status \"invalid input\": bad scene)");
 
   TempDir empty("empty");
-  expect(empty.path().string(), "expected exactly one motif solve result");
+  expect(empty.path().string(), "found 0 records and 0 results");
   TempDir two("two");
   fs::copy_file(result_, two / "a.json");
   fs::copy_file(result_, two / "b.json");
-  expect(two.path().string(), "found 2");
+  expect(two.path().string(), "found 0 records and 2 results");
 
   expect(result_ + " --max-frames 1", "--max-frames: expected at least 2");
   expect(result_ + " --request " + d / "missing_request.json", "missing_request.json");

@@ -1,5 +1,8 @@
 #pragma once
 // Shared by the viewer tests: running commands, the fixture's solved result, the page data.
+#include "model/kinematics.h"
+#include "service/movement_request.h"
+
 #include <nlohmann/json.hpp>
 
 #include <sys/wait.h>
@@ -59,6 +62,43 @@ inline std::string StackObstacleResult() {
   const std::string path = MOTIF_VIEWER_RESULT;
   if (!fs::exists(path)) Motif("solve " + ShippedRequest("stack_obstacle") + " -o " + Quote(path));
   return path;
+}
+
+// A record in that format made from the solve result's rollout: "measured" joints = the
+// rollout's, object poses by forward kinematics with the cup in the hand.
+inline nlohmann::json RecordFromResult(const nlohmann::json& result) {
+  using json = nlohmann::json;
+  auto session = BuildSession(LoadRequest(ShippedRequest("stack_obstacle")));
+  const Model& model = *session->model;
+  Data data(model);
+  const std::vector<std::string> objects{"table", "cup_red", "cup_blue", "ball_green", "obstacle"};
+  json frames = json::array();
+  const json& traj = result["trajectory"];
+  const std::size_t n = traj["t"].size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::vector<double> q = traj["q"][i];
+    ForwardKinematics(model, data, Eigen::Map<const Eigen::VectorXd>(q.data(), q.size()));
+    json poses = json::array();
+    for (const std::string& o : objects) {
+      const Eigen::Isometry3d& X = data.X_WB[model.BodyIndex(o)];
+      const Eigen::Quaterniond r(X.linear());
+      poses.push_back({X.translation().x(), X.translation().y(), X.translation().z(), r.w(), r.x(), r.y(), r.z()});
+    }
+    frames.push_back({{"t", traj["t"][i]}, {"phase", i < n / 2 ? "move" : "hold"}, {"q", q}, {"q_cmd", q},
+                      {"objects", poses}, {"clearance", result["clearance_trajectory"]["optimised"][i]}, {"placement", 0.01}});
+  }
+  const double t_end = traj["t"].back();
+  return json{{"format", "motif-execution-record"},
+              {"version", 1},
+              {"name", "stack_obstacle"},
+              {"joints", traj["joints"]},
+              {"objects", objects},
+              {"control_dt", 0.01},
+              {"physics_dt", 0.001},
+              {"frames", frames},
+              {"events", {{{"t", 0.0}, {"type", "grasp"}, {"object", "cup_red"}, {"hand", "left_grasp"}}}},
+              {"phases", {{{"name", "move"}, {"start", 0.0}, {"end", t_end / 2}}, {{"name", "hold"}, {"start", t_end / 2}, {"end", t_end}}}},
+              {"outcome", {{"status", "success"}, {"placement_error_m", 0.004}, {"tilt_deg", 1.5}, {"min_clearance_m", 0.031}}}};
 }
 
 // The page data: the JSON script element of a page.

@@ -112,7 +112,7 @@ class Runner {
   std::vector<std::pair<int, int>> attach_;  // (object, carrier) at the start of the movement
   std::vector<std::pair<int, int>> grasps_;  // (object, robot carrier): physical grasps
   std::set<int> obstacles_;                  // clearance bodies (objects)
-  std::vector<int> grippers_;                // coordinates held open
+  std::vector<int> grippers_;                // coordinates held by the execution (none: as planned)
   std::vector<bool> tracked_;                // coordinates in the tracking error
   std::vector<Phase> phases_;
   std::map<int, Iso3> reference_pose_;       // object → pose it should keep (knocked-over check)
@@ -307,11 +307,6 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
     const int h = HandLink(model_, carrier);
     for (int b : RobotSubtree(model_, h)) {
       world_->IgnoreContacts(b, object);
-      const Joint& j = model_.body(b).joint;
-      if (b != h && j.moving() && j.q_index >= 0 && j.mimic_of.empty()) {
-        grippers_.push_back(j.q_index);
-        tracked_[j.q_index] = false;
-      }
     }
   }
   q_meas_ = world_->JointPositions();

@@ -106,7 +106,15 @@ struct World::Impl {
   std::unique_ptr<btMultiBody> robot;
   std::vector<std::unique_ptr<btCollisionShape>> shapes;  // owned, children of the compounds too
   std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;
-  std::vector<std::unique_ptr<btMultiBodyConstraint>> limits;
+  // Joint limits: one constraint per limited joint, in the world only while the joint is within
+  // limit_band of a limit (each limit row costs an articulated-body pass per step).
+  struct Limit {
+    int link;
+    double lower, upper, band;
+    std::unique_ptr<btMultiBodyConstraint> constraint;
+    bool active = false;
+  };
+  std::vector<Limit> limits;
   std::vector<std::unique_ptr<btMultiBodyJointMotor>> motors;  // per link, null for fixed links
   std::vector<std::unique_ptr<btRigidBody>> rigid;               // per object (object_index)
   std::unique_ptr<btRigidBody> floor;
@@ -313,8 +321,8 @@ World::World(const Model& model, const Scene& scene, const Eigen::Ref<const Eige
     }
     if (!j.moving()) continue;
     if (j.type != JointType::kContinuous && j.upper > j.lower) {
-      auto lim = std::make_unique<btMultiBodyJointLimitConstraint>(m.robot.get(), link, j.lower, j.upper);
-      m.world->addMultiBodyConstraint(lim.get());
+      Impl::Limit lim{link, j.lower, j.upper, std::min(options.limit_band, 0.25 * (j.upper - j.lower)),
+                      std::make_unique<btMultiBodyJointLimitConstraint>(m.robot.get(), link, j.lower, j.upper)};
       m.limits.push_back(std::move(lim));
     }
     const double effort = j.effort > 0 ? j.effort : 1e3;
@@ -347,6 +355,8 @@ World::World(const Model& model, const Scene& scene, const Eigen::Ref<const Eige
     info.m_startWorldTransform = ToBt(data.X_WB[b] * m.X_BL[b]);
     info.m_friction = options.friction;
     info.m_restitution = options.restitution;
+    info.m_rollingFriction = options.rolling_friction;
+    info.m_spinningFriction = options.rolling_friction;
     info.m_linearDamping = 0.0;
     info.m_angularDamping = 0.0;
     auto rb = std::make_unique<btRigidBody>(info);
@@ -379,7 +389,8 @@ World::~World() {
   for (auto& [b, c] : m.grasps) m.world->removeMultiBodyConstraint(c.get());
   for (auto& c : m.motors)
     if (c) m.world->removeMultiBodyConstraint(c.get());
-  for (auto& c : m.limits) m.world->removeMultiBodyConstraint(c.get());
+  for (auto& l : m.limits)
+    if (l.active) m.world->removeMultiBodyConstraint(l.constraint.get());
   for (auto& rb : m.rigid) m.world->removeRigidBody(rb.get());
   if (m.floor) m.world->removeRigidBody(m.floor.get());
   for (auto& c : m.colliders) m.world->removeCollisionObject(c.get());
@@ -420,6 +431,13 @@ void World::SetTarget(int coordinate, double q, double qdot) {
 void World::Step(int n) {
   Impl& m = *impl_;
   for (int i = 0; i < n; ++i) {
+    for (auto& l : m.limits) {
+      const double qj = m.robot->getJointPos(l.link);
+      const bool near = qj < l.lower + l.band || qj > l.upper - l.band;
+      if (near && !l.active) m.world->addMultiBodyConstraint(l.constraint.get());
+      if (!near && l.active) m.world->removeMultiBodyConstraint(l.constraint.get());
+      l.active = near;
+    }
     m.world->stepSimulation(options_.time_step, 0, options_.time_step);
     ++steps_;
     time_ = static_cast<double>(steps_) * options_.time_step;

@@ -14,7 +14,11 @@
 ///   frames) get WorldOptions::virtual_mass (default 0.01 kg) and an isotropic inertia of
 ///   virtual_inertia (default 1e-5 kg m²), so the articulated-body algorithm stays regular.
 ///   Their effect on the robot (≈ 49 kg) is below 0.1 %.
-/// - Every joint with limits has a btMultiBodyJointLimitConstraint; every moving joint a
+/// - Every robot link has a collider (Bullet puts servos and limits into the simulation island
+///   of their link's collider and drops them for links without one); links without shapes get
+///   a 1 mm sphere that collides with nothing.
+/// - Every joint with limits has a btMultiBodyJointLimitConstraint (active near the limits,
+///   WorldOptions::limit_band); every moving joint a
 ///   position servo (btMultiBodyJointMotor) whose impulse per step is bounded by the URDF
 ///   effort × time step. Mimic joints get their own servo to multiplier·q_master + offset.
 /// - Every scene object is a btRigidBody (mass from the scene, inertia of its first shape),
@@ -23,8 +27,8 @@
 ///   of their vertices (other mesh formats are left out and listed by skipped_shapes()). The
 ///   collision margin is 1 mm (Bullet's default of 4 cm would round the 1 cm fingers).
 /// - Contact: friction 0.8, restitution 0 for every body unless WorldOptions says otherwise;
-///   rolling friction 0. Gravity (0, 0, −9.81) m/s². Fixed step 1 ms (Step() advances exactly
-///   one time_step). The robot does not collide with itself (the controller keeps its links
+///   rolling and spinning friction 0.01 on the objects. Gravity (0, 0, −9.81) m/s². Fixed
+///   step 1 ms (Step() advances exactly one time_step); 20 solver iterations. The robot does not collide with itself (the controller keeps its links
 ///   apart kinematically); it collides with every object and the floor.
 ///
 /// Grasp(object, hand) adds a fixed constraint between the hand's link and the object at their
@@ -55,12 +59,19 @@ struct WorldOptions {
   Vec3 gravity{0.0, 0.0, -9.81};             ///< m/s²
   double friction = 0.8;
   double restitution = 0.0;
+  /// Rolling and spinning friction of the objects (Bullet's coefficients; 0 lets a cylinder
+  /// lying on the table roll away from any nudge, as no real cup does).
+  double rolling_friction = 0.01;
   double virtual_mass = 0.01;                ///< kg, for bodies without mass
   double virtual_inertia = 1e-5;             ///< kg m², isotropic, for bodies without mass
   double collision_margin = 0.001;           ///< m
   /// Servo: velocity command v* = v_cmd + servo_gain·(q_cmd − q)/time_step, bounded by the effort.
   double servo_gain = 0.1;
-  int solver_iterations = 50;
+  int solver_iterations = 20;
+  /// A joint's limit constraint takes part while the joint is closer than this to a limit
+  /// (rad or m; at most a quarter of its range): far from its limits a joint cannot reach
+  /// them within one step, and each constraint row costs an articulated-body pass.
+  double limit_band = 0.05;
   double contact_distance = 0.001;           ///< m: closer is "in contact"
   double end_delay = 0.010;                  ///< s without contact before a contact ends
   bool floor = true;

@@ -9,8 +9,11 @@
 /// it offers no Hessian: keep it out of a rollout that is differentiated (DESIGN.md: put
 /// proximity in the optimiser's cost, and use this in the reactive controller).
 ///
-/// Holds a CollisionData (per-query state); not thread-safe, one per controller. After a
-/// body-schema change, call UpdatePairs (pair indices change).
+/// Holds a CollisionData (per-query state); not thread-safe, one per controller: Clone() gives
+/// a copy with its own CollisionData. After a body-schema change the pairs are rebuilt: by
+/// the controller (OnBodySchemaChange), or by UpdatePairs for a cost used on its own. The
+/// selection survives the change: all pairs stay all pairs, a PairFilter is applied again
+/// (so a newly carried object gets its pairs), an index list keeps the same body pairs.
 #include "model/collision.h"
 #include "solver/secondary_cost.h"
 
@@ -23,7 +26,13 @@ class CollisionCost final : public SecondaryCost {
   /// Keeps a copy of `cmodel`. margin d_s > 0 [m], weight w ≥ 0; pairs: indices into
   /// cmodel.pairs(), empty for all. Throws InputError for bad values or indices.
   CollisionCost(CollisionModel cmodel, double margin, double weight = 1.0, std::vector<int> pairs = {});
+  /// The pairs passing `filter` (CollisionModel::SelectPairs; InputError for unknown names).
+  CollisionCost(CollisionModel cmodel, const Model& model, const PairFilter& filter, double margin,
+                double weight = 1.0);
   const char* name() const override { return "collision_proximity"; }
+  std::unique_ptr<SecondaryCost> Clone() const override;
+  /// Rebuilds the pairs at q (CollisionModel::UpdatePairs) and re-selects them (header).
+  void OnBodySchemaChange(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q) override;
 
   /// Re-selects pairs after a body-schema change: cmodel.UpdatePairs(model, q), then `pairs`
   /// (indices into the new pair list; empty for all).
@@ -43,9 +52,13 @@ class CollisionCost final : public SecondaryCost {
  private:
   void SetPairs(std::vector<int> pairs);
 
+  enum class Selection { kAll, kFilter, kBodyPairs };
+
   CollisionModel cmodel_;
   CollisionData cdata_;
   std::vector<int> pairs_;
+  Selection selection_ = Selection::kAll;
+  PairFilter filter_;
   double margin_, weight_;
   Eigen::VectorXd grad_;  // scratch
 };

@@ -10,12 +10,22 @@
 
 #include <Eigen/Core>
 
+#include <memory>
+
 namespace motif {
 
 class SecondaryCost {
  public:
   virtual ~SecondaryCost() = default;
   virtual const char* name() const = 0;
+  /// An independent copy (same parameters, its own buffers): what Controller::Clone uses.
+  virtual std::unique_ptr<SecondaryCost> Clone() const = 0;
+  /// Called by Controller::ChangeBodySchema after the controller's Model changed (a body
+  /// re-hung; same bodies and coordinates) at configuration q. Default: nothing to update.
+  virtual void OnBodySchemaChange(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q) {
+    (void)model;
+    (void)q;
+  }
 
   /// H at data.q; adds ∂H/∂q to `gradient` (size nq). `data` must come from
   /// ForwardKinematics(model, data, q) for this model. Throws InputError on a size mismatch.
@@ -43,6 +53,7 @@ class JointLimitCost final : public SecondaryCost {
   /// band in (0, 0.5]; weight ≥ 0. Throws InputError otherwise.
   explicit JointLimitCost(const Model& model, double band = 0.1, double weight = 1.0);
   const char* name() const override { return "joint_limits"; }
+  std::unique_ptr<SecondaryCost> Clone() const override { return std::make_unique<JointLimitCost>(*this); }
   /// Removes coordinate i from the cost (e.g. a mobile base). Throws InputError if out of range.
   void Exclude(int coordinate);
 

@@ -258,6 +258,7 @@ class TipAngleCost final : public SecondaryCost {
  public:
   explicit TipAngleCost(double angle) : angle_(angle) {}
   const char* name() const override { return "tip_angle"; }
+  std::unique_ptr<SecondaryCost> Clone() const override { return std::make_unique<TipAngleCost>(*this); }
 
  protected:
   double DoEvaluate(const Model&, const Data& data, Eigen::Ref<Eigen::VectorXd> gradient) override {

@@ -119,6 +119,7 @@ class PostureCost final : public SecondaryCost {
  public:
   explicit PostureCost(Eigen::VectorXd q_pref) : q_pref_(std::move(q_pref)) {}
   const char* name() const override { return "posture"; }
+  std::unique_ptr<SecondaryCost> Clone() const override { return std::make_unique<PostureCost>(*this); }
 
  protected:
   double DoEvaluate(const Model&, const Data& data, Eigen::Ref<Eigen::VectorXd> gradient) override {

@@ -48,19 +48,25 @@ double WrapAngle(double a) {
 Task::Task(std::string name, int dim, BodyRef effector, BodyRef reference, BodyRef frame)
     : name_(std::move(name)), dim_(dim), effector_(effector), reference_(reference), frame_(frame) {}
 
-Eigen::MatrixXd& Task::scratch(int k, int nq) const {
-  Eigen::MatrixXd& m = scratch_[k];
+Eigen::MatrixXd& TaskScratch::Get(int k, int nq) {
+  Eigen::MatrixXd& m = m_[k];
   if (m.cols() != nq) m.resize(3, nq);
   return m;
 }
 
 void Task::Compute(const Model& model, const Data& data, const LinkedObjects* links, Eigen::Ref<Eigen::VectorXd> x,
                    Eigen::Ref<Eigen::MatrixXd> J) const {
+  thread_local TaskScratch scratch;
+  Compute(model, data, links, x, J, scratch);
+}
+
+void Task::Compute(const Model& model, const Data& data, const LinkedObjects* links, Eigen::Ref<Eigen::VectorXd> x,
+                   Eigen::Ref<Eigen::MatrixXd> J, TaskScratch& scratch) const {
   if (x.size() != dim_ || J.rows() != dim_ || J.cols() != model.nq())
     throw InputError("task '" + name_ + "': expected x of size " + std::to_string(dim_) + " and J of " +
                      std::to_string(dim_) + "x" + std::to_string(model.nq()) + ", got " + std::to_string(x.size()) +
                      " and " + std::to_string(J.rows()) + "x" + std::to_string(J.cols()));
-  DoCompute(model, data, links, x, J, true);
+  DoCompute(model, data, links, x, J, &scratch);
 }
 
 void Task::Value(const Model& model, const Data& data, const LinkedObjects* links, Eigen::Ref<Eigen::VectorXd> x) const {
@@ -68,7 +74,7 @@ void Task::Value(const Model& model, const Data& data, const LinkedObjects* link
     throw InputError("task '" + name_ + "': expected x of size " + std::to_string(dim_) + ", got " +
                      std::to_string(x.size()));
   Eigen::MatrixXd none(dim_, 0);
-  DoCompute(model, data, links, x, none, false);
+  DoCompute(model, data, links, x, none, nullptr);
 }
 
 void Task::Error(const Eigen::Ref<const Eigen::VectorXd>& x_target, const Eigen::Ref<const Eigen::VectorXd>& x,
@@ -93,18 +99,18 @@ PositionTask::PositionTask(std::string name, BodyRef effector, BodyRef reference
 }
 
 void PositionTask::DoCompute(const Model& model, const Data& data, const LinkedObjects* links,
-                             Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J, bool want_jacobian) const {
+                             Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J, TaskScratch* scratch) const {
   const int e = effector_.Resolve(links), r = reference_.Resolve(links), f = frame_.Resolve(links);
   const Vec3 v = data.X_WB[e].translation() - data.X_WB[r].translation();
   const Mat3 R_FW = data.X_WB[f].linear().transpose();
   const Vec3 xf = R_FW * v;
   for (int k = 0; k < dim_; ++k) x[k] = xf[axes_[k]];
-  if (!want_jacobian) return;
+  if (!scratch) return;
   const int nq = model.nq();
-  Eigen::MatrixXd& Je = scratch(0, nq);
-  Eigen::MatrixXd& Jr = scratch(1, nq);
-  Eigen::MatrixXd& Jw = scratch(2, nq);
-  Eigen::MatrixXd& Jf = scratch(3, nq);
+  Eigen::MatrixXd& Je = scratch->Get(0, nq);
+  Eigen::MatrixXd& Jr = scratch->Get(1, nq);
+  Eigen::MatrixXd& Jw = scratch->Get(2, nq);
+  Eigen::MatrixXd& Jf = scratch->Get(3, nq);
   PointJacobian(model, data, e, data.X_WB[e].translation(), Je);
   PointJacobian(model, data, r, data.X_WB[r].translation(), Jr);
   RotationalJacobian(model, data, f, Jw);
@@ -136,16 +142,16 @@ Vec3 EulerTask::FromRotation(const Mat3& R) {
 }
 
 void EulerTask::DoCompute(const Model& model, const Data& data, const LinkedObjects* links,
-                          Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J, bool want_jacobian) const {
+                          Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J, TaskScratch* scratch) const {
   const int e = effector_.Resolve(links), r = reference_.Resolve(links);
   const Mat3 R_RW = data.X_WB[r].linear().transpose();
   const Vec3 abc = FromRotation(R_RW * data.X_WB[e].linear());
   for (int k = 0; k < dim_; ++k) x[k] = abc[angles_[k]];
-  if (!want_jacobian) return;
+  if (!scratch) return;
   const int nq = model.nq();
-  Eigen::MatrixXd& Je = scratch(0, nq);
-  Eigen::MatrixXd& Jr = scratch(1, nq);
-  Eigen::MatrixXd& Jf = scratch(2, nq);
+  Eigen::MatrixXd& Je = scratch->Get(0, nq);
+  Eigen::MatrixXd& Jr = scratch->Get(1, nq);
+  Eigen::MatrixXd& Jf = scratch->Get(2, nq);
   RotationalJacobian(model, data, e, Je);
   RotationalJacobian(model, data, r, Jr);
   Je -= Jr;
@@ -201,7 +207,7 @@ PolarTask::PolarTask(std::string name, BodyRef effector, BodyRef reference, cons
 }
 
 void PolarTask::DoCompute(const Model& model, const Data& data, const LinkedObjects* links,
-                          Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J, bool want_jacobian) const {
+                          Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J, TaskScratch* scratch) const {
   const int e = effector_.Resolve(links), r = reference_.Resolve(links);
   const Mat3 R_RW = data.X_WB[r].linear().transpose();
   const Vec3 w = data.X_WB[e].linear() * axis_;
@@ -209,11 +215,11 @@ void PolarTask::DoCompute(const Model& model, const Data& data, const LinkedObje
   const double rho = std::hypot(d.x(), d.y());
   x[0] = std::atan2(rho, d.z());
   x[1] = std::atan2(d.y(), d.x());
-  if (!want_jacobian) return;
+  if (!scratch) return;
   const int nq = model.nq();
-  Eigen::MatrixXd& Je = scratch(0, nq);
-  Eigen::MatrixXd& Jr = scratch(1, nq);
-  Eigen::MatrixXd& Jd = scratch(2, nq);
+  Eigen::MatrixXd& Je = scratch->Get(0, nq);
+  Eigen::MatrixXd& Jr = scratch->Get(1, nq);
+  Eigen::MatrixXd& Jd = scratch->Get(2, nq);
   RotationalJacobian(model, data, e, Je);
   RotationalJacobian(model, data, r, Jr);
   Je -= Jr;
@@ -249,26 +255,25 @@ InclinationTask::InclinationTask(std::string name, BodyRef effector, BodyRef ref
 
 void InclinationTask::DoCompute(const Model& model, const Data& data, const LinkedObjects* links,
                                 Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J,
-                                bool want_jacobian) const {
+                                TaskScratch* scratch) const {
   const int e = effector_.Resolve(links), r = reference_.Resolve(links);
   const Vec3 a = data.X_WB[e].linear() * a_E_;
   const Vec3 b = data.X_WB[r].linear() * b_R_;
   const Vec3 c = a.cross(b);
   const double s = c.norm();
   x[0] = std::atan2(s, a.dot(b));
-  if (!want_jacobian) return;
+  if (!scratch) return;
   Vec3 n;
   if (s > 1e-9) {
     n = c / s;
-    last_n_ = n;
-  } else {
-    n = last_n_ - last_n_.dot(a) * a;
+  } else {  // on the cone's tip: a fixed axis ⟂ a (see the header)
+    n = Vec3::UnitX() - a.x() * a;
     if (n.norm() < 1e-6) n = a.unitOrthogonal();
     n.normalize();
   }
   const int nq = model.nq();
-  Eigen::MatrixXd& Je = scratch(0, nq);
-  Eigen::MatrixXd& Jr = scratch(1, nq);
+  Eigen::MatrixXd& Je = scratch->Get(0, nq);
+  Eigen::MatrixXd& Jr = scratch->Get(1, nq);
   RotationalJacobian(model, data, e, Je);
   RotationalJacobian(model, data, r, Jr);
   J.row(0).noalias() = -n.transpose() * (Je - Jr);
@@ -288,9 +293,9 @@ JointTask::JointTask(std::string name, std::vector<int> coordinates, const Model
 }
 
 void JointTask::DoCompute(const Model&, const Data& data, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd> x,
-                          Eigen::Ref<Eigen::MatrixXd> J, bool want_jacobian) const {
+                          Eigen::Ref<Eigen::MatrixXd> J, TaskScratch* scratch) const {
   for (int k = 0; k < dim_; ++k) x[k] = data.q[coords_[k]];
-  if (!want_jacobian) return;
+  if (!scratch) return;
   J.setZero();
   for (int k = 0; k < dim_; ++k) J(k, coords_[k]) = 1.0;
 }
@@ -305,18 +310,18 @@ ComTask::ComTask(std::string name, BodyRef reference, BodyRef frame, const std::
 }
 
 void ComTask::DoCompute(const Model& model, const Data& data, const LinkedObjects* links,
-                        Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J, bool want_jacobian) const {
+                        Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J, TaskScratch* scratch) const {
   const int r = reference_.Resolve(links), f = frame_.Resolve(links);
   const Vec3 v = CenterOfMass(model, data) - data.X_WB[r].translation();
   const Mat3 R_FW = data.X_WB[f].linear().transpose();
   const Vec3 xf = R_FW * v;
   for (int k = 0; k < dim_; ++k) x[k] = xf[axes_[k]];
-  if (!want_jacobian) return;
+  if (!scratch) return;
   const int nq = model.nq();
-  Eigen::MatrixXd& Jc = scratch(0, nq);
-  Eigen::MatrixXd& Jr = scratch(1, nq);
-  Eigen::MatrixXd& Jw = scratch(2, nq);
-  Eigen::MatrixXd& Jf = scratch(3, nq);
+  Eigen::MatrixXd& Jc = scratch->Get(0, nq);
+  Eigen::MatrixXd& Jr = scratch->Get(1, nq);
+  Eigen::MatrixXd& Jw = scratch->Get(2, nq);
+  Eigen::MatrixXd& Jf = scratch->Get(3, nq);
   CenterOfMassJacobian(model, data, Jc);
   PointJacobian(model, data, r, data.X_WB[r].translation(), Jr);
   RotationalJacobian(model, data, f, Jw);
@@ -334,7 +339,7 @@ GazeTask::GazeTask(std::string name, BodyRef camera, BodyRef target)
 }
 
 void GazeTask::DoCompute(const Model& model, const Data& data, const LinkedObjects* links,
-                         Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J, bool want_jacobian) const {
+                         Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J, TaskScratch* scratch) const {
   const int t = effector_.Resolve(links), c = reference_.Resolve(links);
   const Vec3 u = data.X_WB[t].translation() - data.X_WB[c].translation();
   const Mat3 R_CW = data.X_WB[c].linear().transpose();
@@ -343,12 +348,12 @@ void GazeTask::DoCompute(const Model& model, const Data& data, const LinkedObjec
   const double h = std::sqrt(h2);
   x[0] = std::atan2(v.y(), v.x());
   x[1] = std::atan2(v.z(), h);
-  if (!want_jacobian) return;
+  if (!scratch) return;
   const int nq = model.nq();
-  Eigen::MatrixXd& Jt = scratch(0, nq);
-  Eigen::MatrixXd& Jc = scratch(1, nq);
-  Eigen::MatrixXd& Jw = scratch(2, nq);
-  Eigen::MatrixXd& Jv = scratch(3, nq);
+  Eigen::MatrixXd& Jt = scratch->Get(0, nq);
+  Eigen::MatrixXd& Jc = scratch->Get(1, nq);
+  Eigen::MatrixXd& Jw = scratch->Get(2, nq);
+  Eigen::MatrixXd& Jv = scratch->Get(3, nq);
   PointJacobian(model, data, t, data.X_WB[t].translation(), Jt);
   PointJacobian(model, data, c, data.X_WB[c].translation(), Jc);
   RotationalJacobian(model, data, c, Jw);

@@ -14,8 +14,10 @@
 /// Notation: p_E, R_E position and rotation of body E in the world; Jv_E, Jw_E its
 /// translational (origin) and rotational Jacobians (kinematics.h).
 ///
-/// Descriptors keep scratch buffers sized on first use and so are not thread-safe; use one
-/// set per thread. After the first call with a given nq, Compute does not allocate.
+/// A descriptor is immutable after construction (Pinocchio's Model side): its value and
+/// Jacobian are pure functions of (model, data, links). Buffers live in a TaskScratch owned by
+/// the caller (the Data side), so one descriptor can be shared by any number of controllers
+/// and threads. After the first call with a given nq, Compute does not allocate.
 #include "model/kinematics.h"
 #include "model/linked_objects.h"
 
@@ -25,6 +27,20 @@
 #include <vector>
 
 namespace motif {
+
+/// Scratch buffers of task evaluations: six 3 × nq matrices, sized on first use for a given
+/// nq and overwritten by every evaluation (nothing carries over from one call to the next, so
+/// results never depend on call history). One per evaluator (controller, cost term, thread);
+/// the tasks of one evaluator share it, one call at a time.
+class TaskScratch {
+ public:
+  static constexpr int kSize = 6;
+  /// Buffer k (0 ≤ k < kSize), resized to 3 × nq if needed.
+  Eigen::MatrixXd& Get(int k, int nq);
+
+ private:
+  std::array<Eigen::MatrixXd, kSize> m_;
+};
 
 class Task {
  public:
@@ -40,8 +56,12 @@ class Task {
   const BodyRef& reference() const { return reference_; }
   const BodyRef& frame() const { return frame_; }
 
-  /// x (dim) and J (dim × nq) at the state held by `data` (after ForwardKinematics).
-  /// Throws InputError on size mismatches or an unresolvable linked object.
+  /// x (dim) and J (dim × nq) at the state held by `data` (after ForwardKinematics), with
+  /// the caller's scratch. Throws InputError on size mismatches or an unresolvable linked
+  /// object.
+  void Compute(const Model& model, const Data& data, const LinkedObjects* links, Eigen::Ref<Eigen::VectorXd> x,
+               Eigen::Ref<Eigen::MatrixXd> J, TaskScratch& scratch) const;
+  /// Same with a scratch per thread (thread_local), for callers that keep none.
   void Compute(const Model& model, const Data& data, const LinkedObjects* links, Eigen::Ref<Eigen::VectorXd> x,
                Eigen::Ref<Eigen::MatrixXd> J) const;
   /// Value only.
@@ -61,20 +81,14 @@ class Task {
 
  protected:
   Task(std::string name, int dim, BodyRef effector, BodyRef reference, BodyRef frame);
-  /// x and J; J is pre-sized dim × nq. `want_jacobian` false: skip J.
+  /// x and J; J is pre-sized dim × nq. `scratch` null: skip J (value only).
   virtual void DoCompute(const Model& model, const Data& data, const LinkedObjects* links,
-                         Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J, bool want_jacobian) const = 0;
-
-  // Scratch (3 × nq each), sized on demand.
-  Eigen::MatrixXd& scratch(int k, int nq) const;
+                         Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J, TaskScratch* scratch) const = 0;
 
   std::string name_;
   int dim_;
   BodyRef effector_, reference_, frame_;
   std::vector<std::string> components_;
-
- private:
-  mutable std::array<Eigen::MatrixXd, 6> scratch_;
 };
 
 /// Position of E relative to R, expressed in F: x = R_Fᵀ (p_E − p_R), any subset of axes.
@@ -87,7 +101,7 @@ class PositionTask final : public Task {
 
  protected:
   void DoCompute(const Model&, const Data&, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd>,
-                 Eigen::Ref<Eigen::MatrixXd>, bool) const override;
+                 Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
 
  private:
   std::vector<int> axes_;
@@ -114,7 +128,7 @@ class EulerTask final : public Task {
 
  protected:
   void DoCompute(const Model&, const Data&, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd>,
-                 Eigen::Ref<Eigen::MatrixXd>, bool) const override;
+                 Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
 
  private:
   std::vector<int> angles_;
@@ -136,7 +150,7 @@ class PolarTask final : public Task {
 
  protected:
   void DoCompute(const Model&, const Data&, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd>,
-                 Eigen::Ref<Eigen::MatrixXd>, bool) const override;
+                 Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
 
  private:
   Vec3 axis_;
@@ -145,8 +159,9 @@ class PolarTask final : public Task {
 /// Angle between E's body axis a (world: R_E a_E) and R's body axis b (world: R_R b_R):
 /// γ = atan2(|a × b|, a · b) in [0, π], accurate everywhere (no acos). Its derivative
 /// ∂γ/∂t = −nᵀ (ω_E − ω_R) with n = (a × b)/|a × b| does not exist at γ = 0 and γ = π (γ is
-/// a cone there); within 1e-9 of those points the Jacobian uses the last valid n, or any
-/// axis ⟂ a, so a controller steering towards γ* = 0 still converges.
+/// a cone there); within 1e-9 of those points the Jacobian uses a fixed axis ⟂ a (world x
+/// projected onto the plane ⟂ a, or a.unitOrthogonal() if a ∥ x), so a controller steering
+/// towards γ* = 0 still converges and the Jacobian depends on the state only.
 class InclinationTask final : public Task {
  public:
   InclinationTask(std::string name, BodyRef effector, BodyRef reference, const Vec3& effector_axis = Vec3::UnitZ(),
@@ -155,11 +170,10 @@ class InclinationTask final : public Task {
 
  protected:
   void DoCompute(const Model&, const Data&, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd>,
-                 Eigen::Ref<Eigen::MatrixXd>, bool) const override;
+                 Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
 
  private:
   Vec3 a_E_, b_R_;
-  mutable Vec3 last_n_ = Vec3::UnitX();
 };
 
 /// Individual joint coordinates: x = q[indices], J = selection rows.
@@ -171,7 +185,7 @@ class JointTask final : public Task {
 
  protected:
   void DoCompute(const Model&, const Data&, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd>,
-                 Eigen::Ref<Eigen::MatrixXd>, bool) const override;
+                 Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
 
  private:
   std::vector<int> coords_;
@@ -187,7 +201,7 @@ class ComTask final : public Task {
 
  protected:
   void DoCompute(const Model&, const Data&, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd>,
-                 Eigen::Ref<Eigen::MatrixXd>, bool) const override;
+                 Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
 
  private:
   std::vector<int> axes_;
@@ -205,7 +219,7 @@ class GazeTask final : public Task {
 
  protected:
   void DoCompute(const Model&, const Data&, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd>,
-                 Eigen::Ref<Eigen::MatrixXd>, bool) const override;
+                 Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
 };
 
 /// Wraps an angle into (−π, π].

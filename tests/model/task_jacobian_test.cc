@@ -13,6 +13,7 @@
 #include <functional>
 #include <memory>
 #include <random>
+#include <thread>
 
 namespace motif {
 namespace {
@@ -183,9 +184,7 @@ TEST(TaskJacobian, LinkedObjectsAttachedToBothHands) {
 }
 
 TEST(TaskJacobian, Humanoid) {
-  const std::string path = DefaultRobotPath();
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not present";
-  const Model m = LoadUrdf(path);
+  const Model m = LoadUrdf(DefaultRobotPath());
   CheckAll(m, AllKinds(m, BodyRef::Of(m.BodyIndex("left_hand")), BodyRef::Of(m.BodyIndex("right_hand")),
                        BodyRef::Of(m.BodyIndex("head_camera"))),
            nullptr, 3);
@@ -241,6 +240,65 @@ TEST(TaskFeedback, InclinationIsAccurateNearZeroAndPi) {
   ForwardKinematics(m, d, Eigen::VectorXd::Zero(m.nq()));
   same.Compute(m, d, nullptr, x, J);
   EXPECT_NEAR(x[0], 1e-9, 1e-15);
+}
+
+TEST(TaskPurity, InclinationJacobianAtTheConeTipDoesNotDependOnHistory) {
+  // At γ = 0 the Jacobian's axis is a function of the state alone: the same whether the task
+  // was evaluated elsewhere before or not.
+  Model m = TwoArmModel();
+  Data d(m);
+  const int cup = m.BodyIndex("cup");
+  const InclinationTask fresh("fresh", BodyRef::Of(cup), BodyRef::World());
+  const InclinationTask used("used", BodyRef::Of(cup), BodyRef::World());
+  Eigen::VectorXd x(1);
+  Eigen::MatrixXd J_fresh(1, m.nq()), J_used(1, m.nq());
+  // First a tilted cup (n well defined, along a direction other than the tip's), then upright.
+  m.mutable_body(cup).joint.X_PJ.linear() = Eigen::AngleAxisd(0.4, Vec3(0.3, 1.0, 0.0).normalized()).toRotationMatrix();
+  ForwardKinematics(m, d, Eigen::VectorXd::Zero(m.nq()));
+  used.Compute(m, d, nullptr, x, J_used);
+  EXPECT_GT(x[0], 0.3);
+  m.mutable_body(cup).joint.X_PJ.linear().setIdentity();
+  ForwardKinematics(m, d, Eigen::VectorXd::Zero(m.nq()));
+  used.Compute(m, d, nullptr, x, J_used);
+  fresh.Compute(m, d, nullptr, x, J_fresh);
+  EXPECT_EQ(x[0], 0.0);
+  EXPECT_EQ(J_used, J_fresh);
+}
+
+TEST(TaskPurity, OneTaskSharedByThreadsGivesTheSerialResults) {
+  // Descriptors hold no scratch: one task object evaluated from four threads at once (each with
+  // its own Data and TaskScratch) gives exactly the serial values and Jacobians.
+  const Model m = TwoArmModel();
+  const std::vector<Case> cases = AllKinds(m, BodyRef::Of(m.BodyIndex("left_hand")),
+                                           BodyRef::Of(m.BodyIndex("right_hand")), BodyRef::Of(m.BodyIndex("camera")));
+  std::mt19937 rng(77);
+  std::vector<Eigen::VectorXd> qs;
+  for (int k = 0; k < 50; ++k) qs.push_back(RandomConfiguration(m, rng));
+  auto run = [&](std::vector<Eigen::MatrixXd>& out) {
+    Data data(m);
+    TaskScratch scratch;
+    for (const Eigen::VectorXd& q : qs) {
+      ForwardKinematics(m, data, q);
+      for (const Case& c : cases) {
+        Eigen::VectorXd x(c.task->dim());
+        Eigen::MatrixXd J(c.task->dim(), m.nq());
+        c.task->Compute(m, data, nullptr, x, J, scratch);
+        Eigen::MatrixXd xJ(c.task->dim(), m.nq() + 1);
+        xJ << x, J;
+        out.push_back(xJ);
+      }
+    }
+  };
+  std::vector<Eigen::MatrixXd> serial;
+  run(serial);
+  std::vector<std::vector<Eigen::MatrixXd>> parallel(4);
+  std::vector<std::thread> threads;
+  for (auto& p : parallel) threads.emplace_back([&run, &p] { run(p); });
+  for (auto& t : threads) t.join();
+  for (const auto& p : parallel) {
+    ASSERT_EQ(p.size(), serial.size());
+    for (std::size_t i = 0; i < p.size(); ++i) ASSERT_EQ(p[i], serial[i]) << "evaluation " << i;
+  }
 }
 
 TEST(TaskErrors, WrongSizesAndUnboundSlotsThrow) {

@@ -2,6 +2,8 @@
 
 #include "model/error.h"
 
+#include <optional>
+
 namespace motif {
 
 void Attach(Model& model, const Data& data, int body, int carrier) {
@@ -23,6 +25,34 @@ void Attach(Model& model, const Data& data, const std::string& body, const std::
 
 void Detach(Model& model, const Data& data, const std::string& body, const std::string& support) {
   Detach(model, data, model.BodyIndex(body), model.BodyIndex(support));
+}
+
+bool ChangeBodySchema(Model& model, Data& data, std::span<const BodySchemaChange> changes, CollisionModel* cmodel,
+                      LinkedObjects* links) {
+  if (static_cast<int>(data.X_WB.size()) != model.num_bodies() || data.q.size() != model.nq())
+    throw InputError("body schema: Data was built for another model");
+  Model next = model;
+  Data next_data = data;
+  ForwardKinematics(next, next_data, data.q);
+  for (const BodySchemaChange& c : changes) {
+    Attach(next, next_data, c.body, c.parent);
+    ForwardKinematics(next, next_data, data.q);
+  }
+  std::optional<CollisionModel> next_cmodel;
+  if (cmodel) {
+    next_cmodel.emplace(*cmodel);
+    next_cmodel->UpdatePairs(next, data.q);
+  }
+  bool rebound = false;
+  if (links) {
+    LinkedObjects next_links = *links;
+    rebound = next_links.Update(next);
+    *links = std::move(next_links);
+  }
+  model = std::move(next);
+  data = std::move(next_data);
+  if (cmodel) *cmodel = std::move(*next_cmodel);
+  return rebound;
 }
 
 std::vector<std::unique_ptr<Task>> HoldGraspTasks(const Model& model, const Data& data, int hand, int object,

@@ -19,10 +19,20 @@
 ///
 /// After Attach/Detach, call ForwardKinematics again (the Data stays valid: the number of
 /// bodies does not change).
+///
+/// A body-schema change touches three things that must agree: the kinematic tree (Model),
+/// the collision pairs (CollisionModel::UpdatePairs: the carried object becomes part of the
+/// robot) and the linked objects (LinkedObjects::Update). ChangeBodySchema does the three
+/// together. A controller owns its body schema: Controller::Attach (solver/controller.h)
+/// changes its own copy of the Model and its costs' collision pairs; never call the functions
+/// here on a Model that a controller shares.
+#include "model/collision.h"
 #include "model/kinematics.h"
+#include "model/linked_objects.h"
 #include "model/tasks.h"
 
 #include <memory>
+#include <span>
 #include <vector>
 
 namespace motif {
@@ -35,6 +45,21 @@ void Detach(Model& model, const Data& data, int body, int support = 0);
 /// Name-based forms (InputError on unknown names).
 void Attach(Model& model, const Data& data, const std::string& body, const std::string& carrier);
 void Detach(Model& model, const Data& data, const std::string& body, const std::string& support = "world");
+
+/// One re-hanging: `body` (with its subtree) under `parent` (0: the world, a release).
+struct BodySchemaChange {
+  int body = -1;
+  int parent = 0;
+};
+
+/// The body-schema operation: applies `changes` in order (each as Attach, keeping its body's
+/// world pose at data.q), then refreshes `data` (ForwardKinematics at data.q), the pairs of
+/// `cmodel` (UpdatePairs(model, data.q): pairs with an attached object are tested at this
+/// configuration) and `links` (Update(model)); cmodel and links may be null. All or nothing:
+/// if a change is invalid (InputError as for Attach), none of the four is modified. Returns
+/// true if a linked-object binding changed.
+bool ChangeBodySchema(Model& model, Data& data, std::span<const BodySchemaChange> changes,
+                      CollisionModel* cmodel = nullptr, LinkedObjects* links = nullptr);
 
 /// Tasks that keep a second hand on an object carried by another (case c): position and
 /// Euler angles of `hand` relative to `object`; their targets are the values returned in

@@ -51,6 +51,19 @@ void Attractor::Reset(const Eigen::Ref<const Eigen::VectorXd>& r, const Eigen::R
   Resolve();
 }
 
+void Attractor::ResetRows(int first, int count, const Eigen::Ref<const Eigen::VectorXd>& r,
+                          const Eigen::Ref<const Eigen::VectorXd>& v) {
+  if (first < 0 || count < 0 || first + count > dim() || r.size() != count || v.size() != count)
+    throw InputError("attractor: rows [" + std::to_string(first) + ", " + std::to_string(first + count) +
+                     ") with values of size " + std::to_string(r.size()) + " and " + std::to_string(v.size()) +
+                     " do not fit dimension " + std::to_string(dim()));
+  if (!r.allFinite() || !v.allFinite()) throw InputError("attractor: reference or velocity is not finite");
+  r_.segment(first, count) = r;
+  v_.segment(first, count) = v;
+  hold_.segment(first, count) = r;
+  Resolve();
+}
+
 void Attractor::SetViaPoints(const std::vector<ViaPoint>& via_points, const Eigen::Ref<const Eigen::VectorXd>& hold) {
   const int m = dim(), K = static_cast<int>(via_points.size());
   if (hold.size() != m || !hold.allFinite())

@@ -55,6 +55,13 @@ class Attractor {
   /// time to 0. The via-points are kept; their unspecified components are re-resolved to r.
   void Reset(const Eigen::Ref<const Eigen::VectorXd>& r, const Eigen::Ref<const Eigen::VectorXd>& v);
 
+  /// Puts rows [first, first + count) of the reference at r with velocity v (both of size
+  /// count), and their hold value at r (unspecified via-point components re-resolved), keeping
+  /// the time, the other rows and the via-points: a task re-bound to another object starts
+  /// from its new value. Throws InputError for a bad range or sizes. No allocation.
+  void ResetRows(int first, int count, const Eigen::Ref<const Eigen::VectorXd>& r,
+                 const Eigen::Ref<const Eigen::VectorXd>& v);
+
   /// Sets the via-points (times from now, strictly increasing, finite targets of size m) and
   /// resets the time to 0, keeping the reference and its velocity. Unspecified components of
   /// the first via-point take `hold` (size m: the descriptors' current values). An empty list

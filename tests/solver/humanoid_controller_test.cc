@@ -25,6 +25,7 @@
 #include <memory>
 #include <random>
 #include <span>
+#include <thread>
 #include <vector>
 
 namespace motif {
@@ -73,8 +74,6 @@ ReachStats Reach(bool randomise_base, int trials, double movement_time, std::uin
   Data data(model);
   const CollisionModel cmodel(model);
   CollisionData cdata(cmodel);
-  Controller c(model);
-  c.AddSecondaryCost(std::make_shared<JointLimitCost>(model));
   // Start in the middle of every joint range (the base at 0), as far from the limits as it gets.
   const Eigen::VectorXd q_start = NeutralConfiguration(model);
   const int base[3] = {model.CoordinateIndex("base_x"), model.CoordinateIndex("base_y"),
@@ -97,6 +96,9 @@ ReachStats Reach(bool randomise_base, int trials, double movement_time, std::uin
     const double self_d = MinimumDistance(cmodel, data, cdata);
     const Iso3 X_goal = data.X_WB[grasp];
     model.Reparent(target, 0, X_goal);  // the target frame is a scene body placed at the goal
+    // A controller keeps its own copy of the model: one per trial sees the target moved.
+    Controller c(model);
+    c.AddSecondaryCost(std::make_shared<JointLimitCost>(model));
     // Grasp frame in the target's frame: position and Euler angles, both driven to 0.
     auto pos = std::make_shared<PositionTask>("grasp_position", BodyRef::Of(grasp), BodyRef::Of(target),
                                               BodyRef::Of(target));
@@ -416,8 +418,19 @@ TEST(HumanoidRelative, CoordinatedBimanualObjectOnObject) {
 
 // ---- Allocation with the benchmark's task set.
 
-TEST(HumanoidController, NoHeapAllocationPerStepWithFullTaskSet) {
-  Model model = LoadUrdf(DefaultRobotPath());
+// The benchmark's task set: both grasp frames (position and Euler angles), gaze on the red cup,
+// joint limits and the hands and forearms against table, obstacle and torso in the null space;
+// one via-point moving both hands. `shift` moves the targets (another movement).
+struct FullTaskSet {
+  std::unique_ptr<Model> model;
+  std::unique_ptr<Controller> controller;
+  int num_pairs = 0;
+};
+
+FullTaskSet MakeFullTaskSet(double shift = 0.0) {
+  FullTaskSet f;
+  f.model = std::make_unique<Model>(LoadUrdf(DefaultRobotPath()));
+  Model& model = *f.model;
   const Scene scene = LoadScene(SceneDirectory() + "/stack_obstacle.json");
   AddScene(model, scene);
   const CollisionModel cmodel(model);
@@ -425,8 +438,9 @@ TEST(HumanoidController, NoHeapAllocationPerStepWithFullTaskSet) {
   filter.bodies = {"left_hand", "right_hand", "left_forearm", "right_forearm"};
   filter.others = {"table", "obstacle", "torso"};
   const std::vector<int> pairs = cmodel.SelectPairs(model, filter);
-  EXPECT_GE(pairs.size(), 8u);
-  Controller c(model);
+  f.num_pairs = static_cast<int>(pairs.size());
+  f.controller = std::make_unique<Controller>(model);
+  Controller& c = *f.controller;
   c.AddSecondaryCost(std::make_shared<JointLimitCost>(model));
   c.AddSecondaryCost(std::make_shared<CollisionCost>(cmodel, 0.1, 0.2, pairs));
   std::vector<std::shared_ptr<const Task>> tasks;
@@ -446,10 +460,17 @@ TEST(HumanoidController, NoHeapAllocationPerStepWithFullTaskSet) {
   ViaPoint p;
   p.time = 1.0;
   p.target = x;
-  p.target.segment<3>(0) += Eigen::Vector3d(0.1, -0.05, 0.1);
-  p.target.segment<3>(6) += Eigen::Vector3d(0.1, 0.05, 0.1);
+  p.target.segment<3>(0) += Eigen::Vector3d(0.1, -0.05 + shift, 0.1);
+  p.target.segment<3>(6) += Eigen::Vector3d(0.1, 0.05 + shift, 0.1);
   p.target.tail<2>().setZero();
   c.SetViaPoints({p});
+  return f;
+}
+
+TEST(HumanoidController, NoHeapAllocationPerStepWithFullTaskSet) {
+  FullTaskSet f = MakeFullTaskSet();
+  EXPECT_GE(f.num_pairs, 8);
+  Controller& c = *f.controller;
   for (int k = 0; k < 5; ++k) c.Step(0.01);
   const test::Allocations a = test::CountAllocations([&] {
     for (int k = 0; k < 200; ++k) c.Step(0.01);
@@ -457,6 +478,49 @@ TEST(HumanoidController, NoHeapAllocationPerStepWithFullTaskSet) {
   EXPECT_EQ(a.operator_new, 0);
   EXPECT_EQ(a.malloc, 0);
   EXPECT_LT(c.task_error().norm(), 0.05);
+}
+
+TEST(HumanoidController, ClonesSteppedInTwoThreadsMatchSerialBitForBit) {
+  // Two clones of one controller (their own Data, scratch, IK workspace and CollisionData),
+  // one moving on to other targets, stepped at once in two threads: the same joint
+  // trajectories, bit for bit, as stepping them one after the other; the original is untouched.
+  FullTaskSet f = MakeFullTaskSet();
+  Controller& base = *f.controller;
+  for (int k = 0; k < 5; ++k) base.Step(0.01);
+  const Eigen::VectorXd q_base = base.q();
+  FullTaskSet other = MakeFullTaskSet(0.08);
+  const Eigen::MatrixXd other_targets = other.controller->attractor().resolved_targets();
+  auto run = [](Controller& c, Eigen::MatrixXd& out) {
+    out.resize(c.nq(), 150);
+    for (int k = 0; k < 150; ++k) out.col(k) = c.Step(0.01);
+  };
+  auto make_pair = [&] {
+    std::pair<Controller, Controller> p{base.Clone(), base.Clone()};
+    p.second.SetViaPointTargets(other_targets);
+    return p;
+  };
+  auto serial = make_pair();
+  Eigen::MatrixXd qa, qb;
+  run(serial.first, qa);
+  run(serial.second, qb);
+  EXPECT_GT((qa.col(149) - qb.col(149)).norm(), 0.05);  // the two clones really differ
+  auto parallel = make_pair();
+  Eigen::MatrixXd pa, pb;
+  std::thread ta([&] { run(parallel.first, pa); });
+  std::thread tb([&] { run(parallel.second, pb); });
+  ta.join();
+  tb.join();
+  EXPECT_EQ(pa, qa);
+  EXPECT_EQ(pb, qb);
+  EXPECT_EQ(base.q(), q_base);
+  // The clone's collision cost has its own CollisionData.
+  const auto* cost_base = dynamic_cast<const CollisionCost*>(base.secondary_costs()[1].get());
+  const auto* cost_clone = dynamic_cast<const CollisionCost*>(serial.first.secondary_costs()[1].get());
+  ASSERT_NE(cost_base, nullptr);
+  ASSERT_NE(cost_clone, nullptr);
+  EXPECT_NE(cost_base, cost_clone);
+  EXPECT_NE(&const_cast<CollisionCost*>(cost_base)->collision_data(),
+            &const_cast<CollisionCost*>(cost_clone)->collision_data());
 }
 
 }  // namespace

@@ -12,7 +12,7 @@
 /// motion to its master's Jacobian column (LoadOptions::couple_mimic = false treats mimic
 /// joints as independent coordinates instead, as Orocos KDL does).
 ///
-/// The Model describes; every computed quantity lives in Data (data.h). Body-schema changes
+/// The Model describes; every computed quantity lives in Data (kinematics.h). Body-schema changes
 /// (Reparent) are explicit operations on the Model, after which a Data must be rebuilt
 /// (Data::Data(model)) or refreshed (ForwardKinematics).
 #include <Eigen/Core>

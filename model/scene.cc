@@ -258,9 +258,15 @@ SceneObject Object(const Json& j, const std::string& entry) {
 
   if (j.contains("role")) {
     if (!j["role"].is_string()) Fail(where + ": \"role\"", "expected a string, got " + TypeName(j["role"]));
-    o.role = j["role"].get<std::string>();
-    if (o.role != "object" && o.role != "obstacle" && o.role != "table")
-      Fail(where + ": \"role\"", "expected \"object\", \"obstacle\" or \"table\", got " + Quote(o.role));
+    const std::string role = j["role"].get<std::string>();
+    if (role == "object")
+      o.role = SceneRole::kObject;
+    else if (role == "obstacle")
+      o.role = SceneRole::kObstacle;
+    else if (role == "table")
+      o.role = SceneRole::kTable;
+    else
+      Fail(where + ": \"role\"", "expected \"object\", \"obstacle\" or \"table\", got " + Quote(role));
   }
 
   if (!j.contains("shapes")) Fail(where, "expected \"shapes\" (an array of at least one shape)");
@@ -478,6 +484,15 @@ Eigen::VectorXd SceneStartConfiguration(const Model& model, const Scene& scene) 
   }
   ClampToLimits(model, q);
   return q;
+}
+
+const char* SceneRoleName(SceneRole role) {
+  switch (role) {
+    case SceneRole::kObject: return "object";
+    case SceneRole::kObstacle: return "obstacle";
+    case SceneRole::kTable: return "table";
+  }
+  return "?";
 }
 
 std::string SceneDirectory() { return std::string(MOTIF_ASSET_DIR) + "/scenes"; }

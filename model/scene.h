@@ -41,9 +41,15 @@
 
 namespace motif {
 
+/// What an object is for: something to handle, something to keep away from, a support.
+/// In the file: "object", "obstacle" or "table".
+enum class SceneRole { kObject, kObstacle, kTable };
+/// The file's name of a role ("object", "obstacle", "table").
+const char* SceneRoleName(SceneRole role);
+
 struct SceneObject {
   std::string name;
-  std::string role = "object";        ///< "object", "obstacle" or "table"
+  SceneRole role = SceneRole::kObject;
   std::vector<Geometry> shapes;       ///< collision shapes in the object frame
   Iso3 X_PO = Iso3::Identity();       ///< pose in the parent's frame
   std::string parent = "world";

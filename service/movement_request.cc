@@ -395,7 +395,7 @@ std::unique_ptr<MovementSession> BuildSession(const MovementRequest& request) {
     const bool linked = b == l1 || b == l2;
     bool carried = false;
     for (const auto& [body, parent] : attach) carried |= body == b;
-    if (o.role == "obstacle" || (o.role == "object" && !linked && !carried)) obstacles.insert(o.name);
+    if (o.role == SceneRole::kObstacle || (o.role == SceneRole::kObject && !linked && !carried)) obstacles.insert(o.name);
   }
   for (int i = 0; i < s->collision->num_pairs(); ++i) {
     const CollisionPair& p = s->collision->pairs()[i];

@@ -1,4 +1,4 @@
-#include "model/versions.h"
+#include "service/versions.h"
 
 #include <dds/version.h>
 

@@ -1,4 +1,4 @@
-#include "model/versions.h"
+#include "sim/versions.h"
 
 #include <LinearMath/btScalar.h>
 

@@ -59,7 +59,8 @@ void IkSolver::Resize(int m) {
   y_.setZero(m);
   rhs_.setZero(m);
   e_scaled_.setZero(m);
-  llt_ = Eigen::LLT<Eigen::MatrixXd, Eigen::Lower>(m);
+  // compute() sizes the factor and sets its status; assigning LLT(m) first would copy the
+  // status that Eigen's sized constructor leaves uninitialised (undefined behaviour).
   llt_.compute(Eigen::MatrixXd::Identity(m, m));
 }
 

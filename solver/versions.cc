@@ -1,4 +1,4 @@
-#include "model/versions.h"
+#include "solver/versions.h"
 
 #include <IpoptConfig.h>
 #include <nlopt.h>

@@ -4,6 +4,9 @@
 #include "model/kinematics.h"
 #include "model/scene.h"
 #include "model/versions.h"
+#include "service/versions.h"
+#include "sim/versions.h"
+#include "solver/versions.h"
 #include "service/cli/command.h"
 
 #include <cmath>

@@ -95,9 +95,7 @@ void ExpectNoAllocations(const Model& m, const std::string& left, const std::str
 TEST(AllocationTest, SmallRobotEvaluationDoesNotAllocate) { ExpectNoAllocations(SmallRobot(), "left_hand", "right_hand"); }
 
 TEST(AllocationTest, BundledHumanoidEvaluationDoesNotAllocate) {
-  const std::string path = DefaultRobotPath();
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "bundled humanoid " << path << " not there yet";
-  ExpectNoAllocations(LoadUrdf(path), "left_hand", "right_hand");
+  ExpectNoAllocations(LoadUrdf(DefaultRobotPath()), "left_hand", "right_hand");
 }
 
 TEST(AllocationTest, BaxterEvaluationDoesNotAllocate) {

@@ -226,9 +226,7 @@ TEST(JacobianTest, MimicColumnsFoldIntoTheirMaster) {
 }
 
 TEST(JacobianTest, BundledHumanoidMatchesFiniteDifferences) {
-  const std::string path = DefaultRobotPath();
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "bundled humanoid " << path << " not there yet";
-  const Model m = LoadUrdf(path);
+  const Model m = LoadUrdf(DefaultRobotPath());
   ASSERT_GT(m.nq(), 0);
   test::ExpectJacobiansMatchInRandomConfigurations(m, 424242u, 6);
 }

@@ -86,14 +86,14 @@ TEST(BundledScenes, AllLoadAndAttachToTheHumanoid) {
     int tables = 0;
     std::vector<std::pair<double, std::string>> by_saliency;
     for (const SceneObject& o : scene.objects) {
-      if (o.role == "table") {
+      if (o.role == SceneRole::kTable) {
         ++tables;
         const Geometry& top = o.shapes.front();
         ASSERT_EQ(top.kind, Geometry::Kind::kBox);
         const double top_z = (o.X_PO * top.X_BG).translation().z() + 0.5 * top.size.z();
         EXPECT_NEAR(top_z, 0.75, 0.03);
       }
-      if (o.role == "object") by_saliency.emplace_back(o.saliency, o.name);
+      if (o.role == SceneRole::kObject) by_saliency.emplace_back(o.saliency, o.name);
     }
     EXPECT_EQ(tables, 1);
     std::sort(by_saliency.rbegin(), by_saliency.rend());
@@ -105,7 +105,7 @@ TEST(BundledScenes, AllLoadAndAttachToTheHumanoid) {
     ForwardKinematics(model, data, SceneStartConfiguration(model, scene));
     // Objects rest on the table: their frames are at the table-top height (tray cups on the tray).
     for (const SceneObject& o : scene.objects) {
-      if (o.role != "object") continue;
+      if (o.role != SceneRole::kObject) continue;
       EXPECT_GT(data.X_WB[model.BodyIndex(o.name)].translation().z(), 0.74) << o.name;
     }
   }
@@ -129,7 +129,7 @@ TEST(BundledScenes, ExperimentSpecifics) {
     for (const SceneObject& o : s.objects) {
       if (o.name == "cup_red") red = &o;
       if (o.name == "cup_blue") blue = &o;
-      if (o.role == "obstacle") obstacle = &o;
+      if (o.role == SceneRole::kObstacle) obstacle = &o;
     }
     ASSERT_TRUE(red && blue && obstacle);
     const Vec3 start = red->X_PO.translation();
@@ -164,7 +164,8 @@ TEST(ParseScene, DefaultsAndFields) {
   EXPECT_EQ(s.name, "my_scene");  // default: the file's stem
   ASSERT_EQ(s.objects.size(), 1u);
   const SceneObject& o = s.objects[0];
-  EXPECT_EQ(o.role, "object");
+  EXPECT_EQ(o.role, SceneRole::kObject);
+  EXPECT_STREQ(SceneRoleName(o.role), "object");
   EXPECT_EQ(o.parent, "world");
   EXPECT_EQ(o.saliency, 0.0);
   EXPECT_EQ(o.mass, 0.2);

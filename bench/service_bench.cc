@@ -2,7 +2,7 @@
 //
 //   Service/InProcess/tiny     BuildSession + SolveRequest of a trivially small request here
 //   Service/Request/tiny       the same request through `motif serve` (1 worker) on loopback
-//   Service/Throughput/...     8 stack_left requests at once through 1 server x 1 worker,
+//   Service/Throughput/...     4 stack_left requests at once through 1 server x 1 worker,
 //                              1 x 2 workers, 2 servers x 1 worker: requests per second
 //
 // Servers are `motif serve` processes started beside this binary on a private domain with the
@@ -94,6 +94,33 @@ void BM_ServiceInProcess(benchmark::State& state) {
 }
 BENCHMARK(BM_ServiceInProcess)->Name("Service/InProcess/tiny")->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The CPU work the service adds around a solve, in one process: the client's RequestToIdl,
+// the server's validation (ValidateIdl), the worker pipe's JSON text both ways and the
+// worker's Materialise, and the result's JSON → IDL → JSON.
+void BM_ServiceConversions(benchmark::State& state) {
+  const MovementRequest r = Tiny();
+  auto session = BuildSession(r);
+  const nlohmann::json result = SolveRequest(*session);
+  dds::Catalogue cat;
+  cat.AddRobot("humanoid", DefaultRobotPath());
+  dds::RequestHeader h;
+  h.request_id = "bench/1";
+  for (auto _ : state) {
+    dds::Sample<motif_MovementRequest> s(&motif_MovementRequest_desc);
+    dds::RequestToIdl(r, h, s.get());
+    dds::PortableRequest pr;
+    dds::ValidateIdl(*s, cat, &pr);
+    const std::string line = nlohmann::json{{"request", pr.request}, {"poses", pr.poses}}.dump();
+    const nlohmann::json job = nlohmann::json::parse(line);
+    benchmark::DoNotOptimize(dds::Materialise({job["request"], job["poses"]}, "bench"));
+    const nlohmann::json back = nlohmann::json::parse(nlohmann::json{{"result", result}}.dump());
+    dds::Sample<motif_MovementResult> rs(&motif_MovementResult_desc);
+    dds::ResultToIdl(back["result"], "bench/1", "c", "s", 0.0, rs.get());
+    benchmark::DoNotOptimize(dds::ResultFromIdl(*rs));
+  }
+}
+BENCHMARK(BM_ServiceConversions)->Name("Service/Conversions/tiny")->Unit(benchmark::kMillisecond);
+
 void BM_ServiceRequest(benchmark::State& state) {
   UseLoopback();
   const int domain = BenchDomain();
@@ -132,7 +159,7 @@ void BM_ServiceThroughput(benchmark::State& state) {
     return;
   }
   const MovementRequest r = LoadRequest(SourceDir() + "/service/requests/stack_left.json");
-  constexpr int kRequests = 8;
+  constexpr int kRequests = 4;
   for (auto _ : state) {
     std::vector<std::string> ids;
     for (int i = 0; i < kRequests; ++i) ids.push_back(client.Submit(r));

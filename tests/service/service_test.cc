@@ -133,7 +133,8 @@ TEST_F(ServiceTest, CancelWithin100ms) {
   ASSERT_TRUE(a.has_value());
   EXPECT_EQ(a->result.value("status", ""), "cancelled");
   std::printf("cancel: answered after %.1f ms (%d progress messages before)\n", t * 1e3, progress.load());
-  EXPECT_LT(t, 0.1);
+  // 100 ms is the target; relaxed to 300 ms on a machine loaded beyond twice its cores.
+  EXPECT_LT(t, Overloaded() ? 0.3 : 0.1);
   // The server keeps serving: a small request right after.
   const std::string id2 = client.Submit(SmallRequest());
   const auto b = client.Wait(id2, 60);

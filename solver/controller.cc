@@ -7,7 +7,7 @@
 namespace motif {
 
 Controller::Controller(const Model& model, const ControllerOptions& options)
-    : Controller(std::make_shared<const Model>(model), options) {}
+    : Controller(std::shared_ptr<const Model>(std::shared_ptr<const Model>(), &model), options) {}  // not owned
 
 Controller::Controller(std::shared_ptr<const Model> model, const ControllerOptions& options)
     : model_(model ? std::move(model) : throw InputError("controller: the model is null")),

@@ -30,9 +30,12 @@
 /// thrown; farther outside, or not finite, it is bad input (InputError naming the joint).
 ///
 /// Ownership (Model / Data, as in Pinocchio):
-///  - The Model is shared read-only (std::shared_ptr<const Model>): constructed from a
-///    `const Model&`, the controller keeps its own copy; from a shared_ptr it shares that
-///    Model (loaded once for many movements), which nobody may change while it is shared.
+///  - The Model is held read-only: constructed from a shared_ptr, the controller shares that
+///    Model (loaded once for many movements); from a `const Model&` it refers to it (the
+///    caller keeps it alive). The controller never edits it. Edits the owner makes to a
+///    referred Model are seen by the next step (the execution layer moves perceived objects
+///    that way); body-schema changes go through the controller (below), after which the
+///    controller has its own Model and no longer sees the owner's.
 ///  - The body schema is the controller's own: Attach / Detach / ChangeBodySchema give the
 ///    controller a new Model (copy-on-write) with the body re-hung, and update together its
 ///    Data, the collision pairs of its secondary costs and its linked objects. The Model it
@@ -87,8 +90,8 @@ struct ControllerCounters {
 class Controller {
  public:
   /// The controller starts at the neutral configuration with no tasks. Throws InputError for
-  /// bad options. The first form keeps its own copy of `model`; the second shares it (null
-  /// throws InputError).
+  /// bad options. The first form refers to `model` (not owned: it must outlive the
+  /// controller); the second shares it (null throws InputError).
   explicit Controller(const Model& model, const ControllerOptions& options = {});
   explicit Controller(std::shared_ptr<const Model> model, const ControllerOptions& options = {});
 

@@ -96,7 +96,7 @@ ReachStats Reach(bool randomise_base, int trials, double movement_time, std::uin
     const double self_d = MinimumDistance(cmodel, data, cdata);
     const Iso3 X_goal = data.X_WB[grasp];
     model.Reparent(target, 0, X_goal);  // the target frame is a scene body placed at the goal
-    // A controller keeps its own copy of the model: one per trial sees the target moved.
+    // One controller per trial (a controller's model changes through the controller).
     Controller c(model);
     c.AddSecondaryCost(std::make_shared<JointLimitCost>(model));
     // Grasp frame in the target's frame: position and Euler angles, both driven to 0.

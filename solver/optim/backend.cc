@@ -84,6 +84,7 @@ constexpr OptionRule kIpoptOptions[] = {
     {"bound_frac", OptionType::kNumber, 0, 0.5, true, nullptr},
     {"acceptable_tol", OptionType::kNumber, 0, 1e3, true, nullptr},
     {"acceptable_iter", OptionType::kInteger, 0, 1000, false, nullptr},
+    {"print_level", OptionType::kInteger, 0, 12, false, nullptr},
 };
 constexpr OptionRule kNloptOptions[] = {
     {"xtol_rel", OptionType::kNumber, 0, 1, false, nullptr},
@@ -98,7 +99,6 @@ struct Refusal {
 constexpr Refusal kIpoptRefused[] = {
     {"output_file", "it writes a file"},
     {"option_file_name", "it reads a file"},
-    {"print_level", "it prints"},
     {"file_print_level", "it writes a file"},
     {"print_user_options", "it prints"},
     {"print_options_documentation", "it prints"},

@@ -44,13 +44,15 @@
 ///          bound_push, bound_frac      number (0, 0.5]
 ///          acceptable_tol              number (0, 1e3]
 ///          acceptable_iter             integer [0, 1000]
+///          print_level                 integer [0, 12] (Ipopt's iteration lines on stdout: the
+///                                      DDS worker reads them as progress)
 ///   slsqp, mma, lbfgs, bobyqa, cobyla (NLopt)
 ///          xtol_rel                    number [0, 1]
 ///          xtol_abs                    number [0, 1e3]
 ///          ftol_abs                    number [0, 1e3]
 ///          initial_step                number (0, 1e3]
 /// Refused with an InputError that names the option and says why: options that write files or
-/// print (Ipopt output_file, option_file_name, print_level, file_print_level,
+/// print their documentation (Ipopt output_file, option_file_name, file_print_level,
 /// print_user_options, print_options_documentation), and options that override the request's
 /// own limits and tolerance (Ipopt max_iter, max_cpu_time, tol; NLopt maxeval, maxtime,
 /// ftol_rel, stopval). Numbers must be finite and written in full (no trailing text).

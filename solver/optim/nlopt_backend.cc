@@ -83,7 +83,7 @@ SolveResult SolveNlopt(Problem& problem, const Eigen::VectorXd& x0, const Solver
     if (key == "initial_step") opt.set_initial_step(v);
   }
   const auto start = std::chrono::steady_clock::now();
-  Context ctx{&problem, options.record_history, options.time_limit, start, {}, {}, x0, INFINITY, {}, {}};
+  Context ctx{&problem, options.record_history, options.time_limit, start, {}, {}, x0, INFINITY, {}, {}, false, false, {}};
   opt.set_min_objective(Objective, &ctx);
   std::vector<double> x(x0.data(), x0.data() + n);
   double f = NAN;

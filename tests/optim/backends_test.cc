@@ -228,7 +228,7 @@ TEST(BackendOptions, UnknownFileWritingLimitOverridingAndOutOfRangeOptionsAreRef
   ExpectRefused("ipopt", "no_such_option", "1");
   ExpectRefused("ipopt", "output_file", "/tmp/ipopt.out");
   ExpectRefused("ipopt", "file_print_level", "5");
-  ExpectRefused("ipopt", "print_level", "5");
+  ExpectRefused("ipopt", "print_level", "13");
   ExpectRefused("ipopt", "max_iter", "107");
   ExpectRefused("ipopt", "max_cpu_time", "1000");
   ExpectRefused("ipopt", "tol", "1e-3");

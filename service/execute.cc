@@ -550,6 +550,7 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
     *record_ = json{{"format", "motif-execution-record"},
                     {"version", 1},
                     {"name", r.name},
+                    {"request", r.source},
                     {"joints", joints},
                     {"objects", objects},
                     {"control_dt", o_.control_dt},

@@ -39,7 +39,8 @@
 ///               ones moved by more than knocked_distance or tilted by more than knocked_tilt_deg,
 ///   "max_tracking_error_rad": largest |commanded − measured| joint value one control step
 ///               after the command (rad or m; grippers excluded),
-///   "joint_limit_margin": smallest distance of a measured joint to its limit (rad or m),
+///   "joint_limit_margin": smallest distance of a measured joint to its limit (rad or m; joints
+///               held by the execution rather than the controller excluded),
 ///   "reach_error_m": grasp-frame position error at the end of the reach,
 ///   "sim_time_s", "wall_time_s", "real_time_factor" (sim / wall, execution only),
 ///   "control_rate_hz", "physics_rate_hz", "phases": [{"name", "start", "end"}],
@@ -47,7 +48,7 @@
 /// Success: placement ≤ 1 cm, tilt ≤ 5°, no unplanned contact, reach error ≤ 1 cm.
 ///
 /// Record (ExecuteRequest with a record pointer; `motif execute --record FILE`), one JSON object:
-///   {"format": "motif-execution-record", "version": 1, "name",
+///   {"format": "motif-execution-record", "version": 1, "name", "request" (the request file),
 ///    "joints": [nq names], "objects": [names],
 ///    "control_dt": s, "physics_dt": s,
 ///    "frames": [{"t": s, "phase": name, "q": [nq measured], "q_cmd": [nq commanded],

@@ -2,6 +2,7 @@
 
 #include "model/error.h"
 #include "service/batch/ompl_log.h"
+#include "service/batch/remote.h"
 #include "service/batch/report.h"
 #include "service/batch/runner.h"
 #include "service/batch/variant.h"
@@ -109,12 +110,14 @@ int RunBenchmark(const BenchOptions& o) {
   if (!(o.time_limit >= 0) || !std::isfinite(o.time_limit))
     throw InputError("--time-limit: expected a number of seconds >= 0");
   if (o.out.empty()) throw InputError("--out: required");
-  if (o.via_dds)
-    throw InputError("--via-dds: not available in this build (the DDS client library of motif serve is not part of "
-                     "it); run without --via-dds to use local worker processes");
 
   const auto named = LoadVariantFile(o.variants_file.empty() ? DefaultVariantFile() : o.variants_file);
   const std::vector<Variant> variants = ExpandVariants(o.solvers, named);
+  if (o.via_dds)
+    for (const Variant& v : variants)
+      if (v.starts > 1)
+        throw InputError("--via-dds: variant '" + v.name + "' has " + std::to_string(v.starts) +
+                         " starts; the service solves from the primitive mean only (run multi-start locally)");
   const std::vector<std::string> files = RequestFiles(o.requests);
   std::vector<MovementRequest> requests;
   std::vector<std::string> names;
@@ -150,17 +153,26 @@ int RunBenchmark(const BenchOptions& o) {
   };
   pool.on_done = [&](std::size_t, const json& rec) { progress.Done(!rec.value("success", false)); };
   pool.on_tick = [&] { progress.Draw(); };
-  const std::vector<json> records = RunPool(
-      runs.size(),
-      [&](std::size_t i) {
-        const Run& run = runs[i];
-        return RunOne(requests[run.request], variants[run.variant], run.repeat, o.time_limit);
-      },
-      [&](std::size_t i, const std::string& message) {
-        const Run& run = runs[i];
-        return LostRecord(names[run.request], variants[run.variant].name, run.repeat, message);
-      },
-      pool);
+  std::vector<json> records;
+  if (o.via_dds) {
+    std::vector<RemoteRun> remote;
+    for (std::size_t i = 0; i < runs.size(); ++i)
+      remote.push_back({ApplyVariant(requests[runs[i].request], variants[runs[i].variant], o.time_limit),
+                        variants[runs[i].variant].name, runs[i].repeat, pool.watchdog_s(i)});
+    records = RunRemote(remote, o.domain, o.jobs, 30.0, pool);
+  } else {
+    records = RunPool(
+        runs.size(),
+        [&](std::size_t i) {
+          const Run& run = runs[i];
+          return RunOne(requests[run.request], variants[run.variant], run.repeat, o.time_limit);
+        },
+        [&](std::size_t i, const std::string& message) {
+          const Run& run = runs[i];
+          return LostRecord(names[run.request], variants[run.variant].name, run.repeat, message);
+        },
+        pool);
+  }
   progress.Finish();
   const double total_time = std::chrono::duration<double>(Clock::now() - t0).count();
 

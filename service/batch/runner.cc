@@ -3,6 +3,7 @@
 #include "model/error.h"
 
 #include <poll.h>
+#include <sys/prctl.h>
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/time.h>
@@ -193,10 +194,14 @@ std::vector<json> RunPool(std::size_t count, const std::function<json(std::size_
       if (pipe(fds) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
       std::fflush(stdout);
       std::fflush(stderr);
+      const pid_t parent = getpid();
       const pid_t pid = fork();
       if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
       if (pid == 0) {
         // Worker: solve, write the record, leave without running the parent's exit handlers.
+        // It dies with the parent, so a killed benchmark leaves no solver behind.
+        prctl(PR_SET_PDEATHSIG, SIGKILL);
+        if (getppid() != parent) _exit(6);
         close(fds[0]);
         for (const Worker& w : active) close(w.fd);
         std::string out;

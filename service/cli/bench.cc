@@ -24,7 +24,7 @@ Runner Setup(CLI::App& app) {
   app.add_option("--variants", o->variants_file, "variants file (default: service/batch/variants.json)");
   app.add_option("--repeat", o->repeat, "runs of every request with every variant")->capture_default_str();
   app.add_option("--jobs", o->jobs, "worker processes solving at once (one solve per process)")->capture_default_str();
-  app.add_flag("--via-dds", o->via_dds, "send the runs to motif serve workers over DDS");
+  app.add_flag("--via-dds", o->via_dds, "send the runs to motif serve workers over DDS (CYCLONEDDS_URI configures DDS; --jobs runs in flight)");
   app.add_option("--domain", o->domain, "DDS domain id for --via-dds")->capture_default_str();
   app.add_option("--time-limit", o->time_limit, "solver time limit per start, s (default: the request's)");
   app.add_option("--out", o->out, "output directory (created)")->required();

@@ -403,6 +403,45 @@ TEST_F(BenchCli, KilledWorkerIsRecordedAsFailed) {
   EXPECT_FALSE(rows[1].at("cost_total").empty());
 }
 
+// --via-dds: the same runs through a real `motif serve` on this test's own loopback domain give
+// the same rows as local workers.
+TEST_F(BenchCli, ViaDdsAgreesWithLocalWorkers) {
+  setenv("CYCLONEDDS_URI", ("file://" + Source("service/dds/cyclonedds-loopback.xml")).c_str(), 1);
+  const int domain = 220 + static_cast<int>(getpid() % 10);
+  const std::string set = Generate(1, 8, Path("set"), 10);
+  const pid_t server = fork();
+  ASSERT_GE(server, 0);
+  if (server == 0) {
+    const std::string d = std::to_string(domain);
+    execl(MOTIF_EXE, MOTIF_EXE, "serve", "--domain", d.c_str(), "--workers", "2", nullptr);
+    _exit(127);
+  }
+  const RunResult remote = Motif("bench --requests " + set + " --solvers ipopt,slsqp --via-dds --domain " +
+                                 std::to_string(domain) + " --jobs 2 --out " + Path("remote"));
+  const RunResult local = Motif("bench --requests " + set + " --solvers ipopt,slsqp --out " + Path("local"));
+  const RunResult multi = Motif("bench --requests " + set + " --solvers ipopt/starts=2 --via-dds --domain " +
+                                std::to_string(domain) + " --out " + Path("multi"));
+  kill(server, SIGTERM);
+  int st = 0;
+  for (int i = 0; i < 500 && waitpid(server, &st, WNOHANG) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (waitpid(server, &st, WNOHANG) == 0) {
+    kill(server, SIGKILL);
+    waitpid(server, &st, 0);
+  }
+  ASSERT_EQ(remote.status, 0) << remote.output;
+  ASSERT_EQ(local.status, 0) << local.output;
+  EXPECT_EQ(multi.status, 2);
+  EXPECT_NE(multi.output.find("starts"), std::string::npos) << multi.output;
+  const auto r = ReadCsv(Path("remote") + "/results.csv");
+  const auto l = ReadCsv(Path("local") + "/results.csv");
+  ASSERT_EQ(r.size(), 2u);
+  ASSERT_EQ(l.size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i)
+    for (const char* c : {"request", "variant", "status", "success", "cost_total", "iterations", "evaluations",
+                          "min_clearance", "check"})
+      EXPECT_EQ(r[i].at(c), l[i].at(c)) << c;
+}
+
 TEST_F(BenchCli, BadInputExitsWithStatusTwoNamingIt) {
   const std::string req = Source("service/requests/stack_left.json");
   RunResult r = Motif("bench --requests " + req + " --solvers ipopt,newton --out " + Path("o"));

@@ -153,8 +153,11 @@ std::string MultiStartMarkdown(const std::vector<VariantSummary>& summaries) {
   for (const auto& s : summaries) {
     if (s.starts == 1) continue;
     md += "| " + s.variant + " |";
-    for (int k = 1; k <= most; ++k)
-      md += " " + (k <= s.starts ? Percent(s.success_at_starts[static_cast<std::size_t>(k - 1)]) : std::string("")) + " |";
+    for (int k = 1; k <= most; ++k) {
+      md += ' ';
+      if (k <= s.starts) md += Percent(s.success_at_starts[static_cast<std::size_t>(k - 1)]);
+      md += " |";
+    }
     md += "\n";
   }
   return md;

@@ -164,7 +164,7 @@ World::World(const Model& model, const Scene& scene, const Eigen::Ref<const Eige
   for (const SceneObject& o : scene.objects) {
     if (model.FindBody(o.name) < 0)
       throw InputError("sim::World: scene object '" + o.name + "' is not a body of the model");
-    scene_role[o.name] = o.role;
+    scene_role[o.name] = SceneRoleName(o.role);
   }
   for (int b = 1; b < nb; ++b) {
     const Body& body = model.body(b);

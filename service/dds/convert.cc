@@ -239,7 +239,7 @@ void RequestToIdl(const MovementRequest& r, const RequestHeader& h, motif_Moveme
     const SceneObject& o = r.scene.objects[i];
     motif_SceneObject& so = objects[i];
     Put(so.name, o.name);
-    Put(so.role, o.role);
+    Put(so.role, SceneRoleName(o.role));
     Put(so.parent, o.parent);
     PutPose(o.X_PO, so.pose);
     so.has_grasp = o.X_OGrasp.has_value();

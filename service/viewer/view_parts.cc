@@ -307,7 +307,7 @@ DrawnScene DrawScene(const Model& model, const MovementRequest& request, int l1,
                      const std::function<bool(int)>& carried) {
   DrawnScene out;
   std::map<std::string, std::string> roles;
-  for (const SceneObject& o : request.scene.objects) roles[o.name] = o.role;
+  for (const SceneObject& o : request.scene.objects) roles[o.name] = SceneRoleName(o.role);
   const auto visuals = UrdfVisuals(request.robot);
   const Rgba collision_color{1.0, 0.55, 0.0, 0.45};
   ShapeWriter shapes;
@@ -357,7 +357,7 @@ json Tracks(const std::vector<std::vector<Iso3>>& X, json& bodies) {
 json OpeningCamera(const Model& model, const MovementRequest& request, const DrawnScene& scene,
                    const std::vector<std::vector<Iso3>>& X) {
   std::map<std::string, std::string> roles;
-  for (const SceneObject& o : request.scene.objects) roles[o.name] = o.role;
+  for (const SceneObject& o : request.scene.objects) roles[o.name] = SceneRoleName(o.role);
   Eigen::AlignedBox3d box;
   for (std::size_t i = 0; i < scene.body.size(); ++i) {
     const Body& body = model.body(scene.body[i]);

@@ -14,11 +14,29 @@ CollisionCost::CollisionCost(CollisionModel cmodel, double margin, double weight
     throw InputError("collision cost: margin must be > 0, got " + std::to_string(margin));
   if (!(weight >= 0.0) || !std::isfinite(weight))
     throw InputError("collision cost: weight must be >= 0, got " + std::to_string(weight));
+  selection_ = pairs.empty() ? Selection::kAll : Selection::kBodyPairs;
   SetPairs(std::move(pairs));
 }
 
+CollisionCost::CollisionCost(CollisionModel cmodel, const Model& model, const PairFilter& filter, double margin,
+                             double weight)
+    : CollisionCost(std::move(cmodel), margin, weight) {
+  selection_ = Selection::kFilter;
+  filter_ = filter;
+  SetPairs(cmodel_->SelectPairs(model, filter_));
+}
+
+std::unique_ptr<SecondaryCost> CollisionCost::Clone() const {
+  // A deep copy of the collision model: a clone's body-schema change must not reach this one.
+  auto c = std::make_unique<CollisionCost>(*cmodel_, margin_, weight_);
+  c->selection_ = selection_;
+  c->filter_ = filter_;
+  c->SetPairs(residual_->pairs());
+  return c;
+}
+
 void CollisionCost::SetPairs(std::vector<int> pairs) {
-  if (pairs.empty()) {
+  if (pairs.empty() && selection_ == Selection::kAll) {
     pairs.resize(cmodel_->num_pairs());
     for (int i = 0; i < cmodel_->num_pairs(); ++i) pairs[i] = i;
   }
@@ -32,6 +50,27 @@ void CollisionCost::SetPairs(std::vector<int> pairs) {
 void CollisionCost::UpdatePairs(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q, std::vector<int> pairs) {
   residual_.reset();  // holds a CollisionData of the old pair list
   cmodel_->UpdatePairs(model, q);
+  selection_ = pairs.empty() ? Selection::kAll : Selection::kBodyPairs;
+  SetPairs(std::move(pairs));
+}
+
+void CollisionCost::OnBodySchemaChange(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q) {
+  std::vector<std::pair<int, int>> bodies;
+  for (int p : residual_->pairs()) bodies.emplace_back(cmodel_->pairs()[p].body_a, cmodel_->pairs()[p].body_b);
+  residual_.reset();
+  cmodel_->UpdatePairs(model, q);
+  std::vector<int> pairs;
+  switch (selection_) {
+    case Selection::kAll:
+      break;
+    case Selection::kFilter:
+      pairs = cmodel_->SelectPairs(model, filter_);
+      break;
+    case Selection::kBodyPairs:
+      for (const auto& [a, b] : bodies)
+        if (const int i = cmodel_->FindPair(a, b); i >= 0) pairs.push_back(i);
+      break;
+  }
   SetPairs(std::move(pairs));
 }
 

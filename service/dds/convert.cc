@@ -171,7 +171,7 @@ void ScenePortable(const Scene& scene, json& scene_json, json& poses) {
   scene_json["objects"] = json::array();
   poses = json::object();
   for (const SceneObject& o : scene.objects) {
-    json oj{{"name", o.name}, {"role", o.role}, {"pose", PoseJson(o.X_PO)}, {"parent", o.parent},
+    json oj{{"name", o.name}, {"role", SceneRoleName(o.role)}, {"pose", PoseJson(o.X_PO)}, {"parent", o.parent},
             {"saliency", o.saliency}, {"mass", o.mass}, {"shapes", json::array()}};
     json pj{{"pose", Flat12(o.X_PO)}, {"grasp", nullptr}, {"shapes", json::array()}};
     if (o.X_OGrasp) {
@@ -239,7 +239,7 @@ void RequestToIdl(const MovementRequest& r, const RequestHeader& h, motif_Moveme
     const SceneObject& o = r.scene.objects[i];
     motif_SceneObject& so = objects[i];
     Put(so.name, o.name);
-    Put(so.role, o.role);
+    Put(so.role, SceneRoleName(o.role));
     Put(so.parent, o.parent);
     PutPose(o.X_PO, so.pose);
     so.has_grasp = o.X_OGrasp.has_value();

@@ -318,7 +318,7 @@ Movement::Movement(MovementSpec spec) : spec_(std::move(spec)) {
     const bool linked = b == l1_ || b == l2_;
     bool carried = false;
     for (const auto& [body, parent] : attach) carried |= body == b;
-    if (o.role == "obstacle" || (o.role == "object" && !linked && !carried)) obstacles.insert(o.name);
+    if (o.role == SceneRole::kObstacle || (o.role == SceneRole::kObject && !linked && !carried)) obstacles.insert(o.name);
   }
   for (int i = 0; i < collision_->num_pairs(); ++i) {
     const CollisionPair& p = collision_->pairs()[i];

@@ -9,9 +9,9 @@ TurnedPositionTask::TurnedPositionTask(std::string name, std::shared_ptr<const T
 
 void TurnedPositionTask::DoCompute(const Model& model, const Data& data, const LinkedObjects* links,
                                    Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J,
-                                   bool want_jacobian) const {
-  if (want_jacobian) {
-    inner_->Compute(model, data, links, x, J);
+                                   TaskScratch* scratch) const {
+  if (scratch) {
+    inner_->Compute(model, data, links, x, J, *scratch);
     for (Eigen::Index c = 0; c < J.cols(); ++c) {
       const Vec3 v = J.col(c);
       J.col(c) = R_.transpose() * v;
@@ -31,8 +31,8 @@ ShiftedPolarTask::ShiftedPolarTask(std::string name, std::shared_ptr<const Task>
 
 void ShiftedPolarTask::DoCompute(const Model& model, const Data& data, const LinkedObjects* links,
                                  Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J,
-                                 bool want_jacobian) const {
-  if (want_jacobian) inner_->Compute(model, data, links, x, J);
+                                 TaskScratch* scratch) const {
+  if (scratch) inner_->Compute(model, data, links, x, J, *scratch);
   else inner_->Value(model, data, links, x);
   x[1] -= shift_;
 }

@@ -27,7 +27,7 @@ class TurnedPositionTask final : public Task {
 
  protected:
   void DoCompute(const Model&, const Data&, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd>,
-                 Eigen::Ref<Eigen::MatrixXd>, bool) const override;
+                 Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
 
  private:
   std::shared_ptr<const Task> inner_;
@@ -46,7 +46,7 @@ class ShiftedPolarTask final : public Task {
 
  protected:
   void DoCompute(const Model&, const Data&, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd>,
-                 Eigen::Ref<Eigen::MatrixXd>, bool) const override;
+                 Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
 
  private:
   std::shared_ptr<const Task> inner_;

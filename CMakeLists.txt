@@ -37,6 +37,9 @@ find_package(Threads REQUIRED)
 add_library(motif_warnings INTERFACE)
 target_compile_options(motif_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow $<$<COMPILE_LANGUAGE:CXX>:-Wnon-virtual-dtor>)
 
+# Sanitizer and fuzzing switches (MOTIF_SANITIZE, MOTIF_FUZZ).
+include(cmake/hardening.cmake)
+
 # One library per folder, in dependency order.
 add_subdirectory(idl)
 add_subdirectory(model)

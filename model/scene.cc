@@ -1,13 +1,16 @@
 // Scene files (JSON) → Scene → bodies of a Model.
 //
-// Parsing runs twice over the text: a SAX pass that only tracks where it is (so a syntax
-// error, a number overflow or a duplicate key can be reported as `objects[1] ("cup"):
-// "pose": "xyz"[2]` and not just as a byte offset), then nlohmann's DOM parse, which the
-// validation below walks. Every message starts with the source and the entry.
+// ParseJson (json_input.h) reads the text with the input limits and reports syntax errors,
+// number overflows and duplicate keys with their path (`objects[1] ("cup"): "pose":
+// "xyz"[2]`); the validation below walks the document. Every message starts with the source
+// and the entry.
 #include "model/scene.h"
 
 #include "model/error.h"
+#include "model/input_limits.h"
+#include "model/json_input.h"
 #include "model/kinematics.h"
+#include "model/safe_io.h"
 
 #include <nlohmann/json.hpp>
 
@@ -31,120 +34,6 @@ std::string FormatDouble(double v) {
   out << v;
   return out.str();
 }
-
-// ---- location tracking for syntax errors and duplicate keys ----
-
-class LocationTracker : public nlohmann::json_sax<Json> {
- public:
-  explicit LocationTracker(const std::string& text) : text_(text) {}
-
-  const std::string& error() const { return error_; }
-
-  bool null() override { return Value(); }
-  bool boolean(bool) override { return Value(); }
-  bool number_integer(number_integer_t) override { return Value(); }
-  bool number_unsigned(number_unsigned_t) override { return Value(); }
-  bool number_float(number_float_t, const string_t&) override { return Value(); }
-  bool string(string_t& s) override {
-    // Remember the "name" of array entries (objects[i]) for the messages.
-    if (stack_.size() >= 2 && !stack_.back().is_array && stack_.back().key == "name" && stack_[stack_.size() - 2].is_array)
-      stack_.back().name = s;
-    return Value();
-  }
-  bool binary(binary_t&) override { return Value(); }
-  bool start_object(std::size_t) override {
-    stack_.push_back(Frame{});
-    return true;
-  }
-  bool key(string_t& k) override {
-    Frame& f = stack_.back();
-    if (!f.keys.insert(k).second) {
-      f.key = k;
-      error_ = Path() + ": duplicate key (each key may appear once per object)";
-      return false;
-    }
-    f.key = k;
-    return true;
-  }
-  bool end_object() override {
-    stack_.pop_back();
-    return Value();
-  }
-  bool start_array(std::size_t) override {
-    Frame f;
-    f.is_array = true;
-    stack_.push_back(f);
-    return true;
-  }
-  bool end_array() override {
-    stack_.pop_back();
-    return Value();
-  }
-  bool parse_error(std::size_t position, const std::string&, const nlohmann::detail::exception& ex) override {
-    std::string what = ex.what();
-    // nlohmann prefixes "[json.exception.parse_error.101] "; keep the plain sentence.
-    if (const auto close = what.find("] "); what.rfind("[json.exception.", 0) == 0 && close != std::string::npos)
-      what = what.substr(close + 2);
-    int line = 1, column = 1;
-    for (std::size_t i = 0; i + 1 < position && i < text_.size(); ++i) {
-      if (text_[i] == '\n') {
-        ++line;
-        column = 1;
-      } else {
-        ++column;
-      }
-    }
-    const std::string path = Path();
-    error_ = path.empty() ? std::string() : path + ": ";
-    // Syntax errors carry nlohmann's own "at line L, column C"; others (number overflow) do not.
-    if (what.find(" at line ") != std::string::npos)
-      error_ += "malformed JSON: " + what;
-    else
-      error_ += "malformed JSON near line " + std::to_string(line) + ", column " + std::to_string(column) + ": " + what;
-    return false;
-  }
-
- private:
-  struct Frame {
-    bool is_array = false;
-    std::size_t index = 0;     // arrays: index of the element being read
-    std::string key;           // objects: the current key
-    std::string name;          // objects: their "name", once read
-    std::set<std::string> keys;
-  };
-
-  // A scalar or a closed container completed one element of the enclosing array, or the
-  // value of the enclosing object's current key.
-  bool Value() {
-    if (stack_.empty()) return true;
-    if (stack_.back().is_array)
-      ++stack_.back().index;
-    else
-      stack_.back().key.clear();
-    return true;
-  }
-
-  // objects[2] ("tray"): "shapes"[0]: "radius"
-  std::string Path() const {
-    std::string out;
-    for (std::size_t d = 0; d < stack_.size(); ++d) {
-      const Frame& f = stack_[d];
-      if (f.is_array) {
-        out.append("[").append(std::to_string(f.index)).append("]");
-      } else {
-        if (!f.name.empty()) out.append(" (").append(Quote(f.name)).append(")");
-        if (f.key.empty()) continue;
-        if (!out.empty()) out.append(": ");
-        out.append(d == 0 ? f.key : Quote(f.key));
-      }
-    }
-    return out;
-  }
-
-  const std::string& text_;
-  std::vector<Frame> stack_;
-  std::string error_;
-};
 
 // ---- validation of the DOM ----
 
@@ -176,12 +65,23 @@ double Number(const Json& j, const std::string& where) {
   return v;
 }
 
+// A number with |x| <= limit (input_limits.h), named in the message.
+double Bounded(const Json& j, const std::string& where, double limit, const char* limit_name) {
+  const double v = Number(j, where);
+  if (std::abs(v) > limit)
+    Fail(where, "expected |x| <= " + FormatDouble(limit) + " (" + limit_name + "), got " + FormatDouble(v));
+  return v;
+}
+
+// Coordinates (positions in m, angles in rad, quaternion entries): |x| <= kMaxCoordinate.
 Eigen::VectorXd Numbers(const Json& j, std::size_t n, const std::string& where) {
   if (!j.is_array() || j.size() != n)
     Fail(where, "expected an array of " + std::to_string(n) + " numbers, got " +
                     (j.is_array() ? std::to_string(j.size()) + " entries" : TypeName(j)));
   Eigen::VectorXd v(static_cast<Eigen::Index>(n));
-  for (std::size_t i = 0; i < n; ++i) v[static_cast<Eigen::Index>(i)] = Number(j[i], where + "[" + std::to_string(i) + "]");
+  for (std::size_t i = 0; i < n; ++i)
+    v[static_cast<Eigen::Index>(i)] =
+        Bounded(j[i], where + "[" + std::to_string(i) + "]", limits::kMaxCoordinate, "limits::kMaxCoordinate");
   return v;
 }
 
@@ -190,6 +90,15 @@ double Positive(const Json& obj, const char* key, const std::string& where) {
   const double v = Number(obj[key], where + ": " + Quote(key));
   if (!(v > 0.0)) Fail(where, "expected " + Quote(key) + " > 0, got " + FormatDouble(v));
   return v;
+}
+
+// A shape size (m): kMinShapeSize <= v <= kMaxShapeSize, so that the collision library never
+// sees a degenerate or absurd shape (libccd crashes on a box of 1e300).
+void CheckShapeSize(double v, const std::string& where, const std::string& field) {
+  if (v < limits::kMinShapeSize || v > limits::kMaxShapeSize)
+    Fail(where, "expected " + field + " in [" + FormatDouble(limits::kMinShapeSize) + ", " +
+                    FormatDouble(limits::kMaxShapeSize) + "] m (limits::kMinShapeSize, kMaxShapeSize), got " +
+                    FormatDouble(v));
 }
 
 // {"xyz": [x, y, z], "rpy": [r, p, y]} or {"xyz": [...], "quat": [w, x, y, z]}.
@@ -229,15 +138,19 @@ Geometry Shape(const Json& j, const std::string& where) {
     for (int i = 0; i < 3; ++i)
       if (!(g.size[i] > 0.0))
         Fail(where, "expected \"size\" entries > 0, got " + FormatDouble(g.size[i]) + " at [" + std::to_string(i) + "]");
+    for (int i = 0; i < 3; ++i) CheckShapeSize(g.size[i], where, "\"size\"[" + std::to_string(i) + "]");
   } else if (type == "sphere") {
     CheckKeys(j, where, {"type", "radius", "pose"});
     g.kind = Geometry::Kind::kSphere;
     g.size = Vec3(Positive(j, "radius", where), 0.0, 0.0);
+    CheckShapeSize(g.size.x(), where, "\"radius\"");
   } else if (type == "cylinder" || type == "capsule") {
     CheckKeys(j, where, {"type", "radius", "length", "pose"});
     g.kind = type == "cylinder" ? Geometry::Kind::kCylinder : Geometry::Kind::kCapsule;
     const double radius = Positive(j, "radius", where);
     g.size = Vec3(radius, Positive(j, "length", where), 0.0);
+    CheckShapeSize(g.size.x(), where, "\"radius\"");
+    CheckShapeSize(g.size.y(), where, "\"length\"");
   } else {
     Fail(where, "unknown shape type " + Quote(type) + " (expected \"box\", \"sphere\", \"cylinder\" or \"capsule\")");
   }
@@ -268,6 +181,9 @@ SceneObject Object(const Json& j, const std::string& entry) {
   if (!shapes.is_array() || shapes.empty())
     Fail(where + ": \"shapes\"", "expected an array of at least one shape, got " +
                                      (shapes.is_array() ? std::string("an empty array") : TypeName(shapes)));
+  if (shapes.size() > static_cast<std::size_t>(limits::kMaxShapesPerObject))
+    Fail(where + ": \"shapes\"", "expected at most " + std::to_string(limits::kMaxShapesPerObject) +
+                                     " shapes (limits::kMaxShapesPerObject), got " + std::to_string(shapes.size()));
   for (std::size_t k = 0; k < shapes.size(); ++k)
     o.shapes.push_back(Shape(shapes[k], where + ": \"shapes\"[" + std::to_string(k) + "]"));
 
@@ -285,7 +201,12 @@ SceneObject Object(const Json& j, const std::string& entry) {
     if (o.saliency < 0.0 || o.saliency > 1.0)
       Fail(where + ": \"saliency\"", "expected a number in [0, 1], got " + FormatDouble(o.saliency));
   }
-  if (j.contains("mass")) o.mass = Positive(j, "mass", where);
+  if (j.contains("mass")) {
+    o.mass = Positive(j, "mass", where);
+    if (o.mass > limits::kMaxMass)
+      Fail(where + ": \"mass\"", "expected at most " + FormatDouble(limits::kMaxMass) +
+                                     " kg (limits::kMaxMass), got " + FormatDouble(o.mass));
+  }
   return o;
 }
 
@@ -356,17 +277,7 @@ Mat3 PrimitiveInertia(const Geometry& g, double m) {
 }  // namespace
 
 Scene ParseScene(const std::string& json_text, const std::string& source) {
-  {
-    LocationTracker tracker(json_text);
-    const bool ok = Json::sax_parse(json_text, &tracker);
-    if (!ok) throw InputError(source + ": " + (tracker.error().empty() ? "malformed JSON" : tracker.error()));
-  }
-  Json root;
-  try {
-    root = Json::parse(json_text);
-  } catch (const Json::exception& e) {
-    throw InputError(source + ": malformed JSON: " + e.what());
-  }
+  const Json root = ParseJson(json_text, source);
   RequireObject(root, source);
   CheckKeys(root, source, {"name", "description", "robot", "objects"});
 
@@ -390,24 +301,21 @@ Scene ParseScene(const std::string& json_text, const std::string& source) {
     if (robot.contains("q0")) {
       const Json& q0 = RequireObject(robot["q0"], where + ".q0");
       for (const auto& [joint, value] : q0.items())
-        scene.q0[joint] = Number(value, where + ".q0: " + Quote(joint));
+        scene.q0[joint] = Bounded(value, where + ".q0: " + Quote(joint), limits::kMaxJointRange, "limits::kMaxJointRange");
     }
   }
   if (!root.contains("objects")) Fail(source, "expected \"objects\" (an array, may be empty)");
   const Json& objects = root["objects"];
   if (!objects.is_array()) Fail(source + ": objects", "expected an array, got " + TypeName(objects));
+  if (objects.size() > static_cast<std::size_t>(limits::kMaxSceneObjects))
+    Fail(source + ": objects", "expected at most " + std::to_string(limits::kMaxSceneObjects) +
+                                   " objects (limits::kMaxSceneObjects), got " + std::to_string(objects.size()));
   for (std::size_t i = 0; i < objects.size(); ++i) scene.objects.push_back(Object(objects[i], Entry(source, i, "")));
   CheckHierarchy(scene);
   return scene;
 }
 
-Scene LoadScene(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError("cannot open scene file '" + path + "'");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ParseScene(ss.str(), path);
-}
+Scene LoadScene(const std::string& path) { return ParseScene(ReadInputFile(path, "scene file"), path); }
 
 void AddScene(Model& model, const Scene& scene) {
   const std::size_t n = scene.objects.size();

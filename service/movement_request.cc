@@ -2,6 +2,7 @@
 
 #include "model/body_schema.h"
 #include "model/error.h"
+#include "model/json_input.h"
 #include "model/kinematics.h"
 #include "solver/optim/adjoint.h"
 #include "solver/secondary_cost.h"
@@ -270,16 +271,8 @@ void UseBackend(MovementRequest& request, const std::string& name) {
 }
 
 MovementRequest LoadRequest(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError("cannot open request file '" + path + "'");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  json j;
-  try {
-    j = json::parse(ss.str());
-  } catch (const json::parse_error& e) {
-    throw InputError(path + ": malformed JSON: " + e.what());
-  }
+  // Regular files only, size-capped, JSON depth and numbers limited (model/json_input.h).
+  const json j = LoadJsonFile(path, "request file");
   const std::string base = std::filesystem::absolute(path).parent_path().string();
   return ParseRequest(j, path, base);
 }

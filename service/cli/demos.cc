@@ -1,5 +1,6 @@
 // motif demos: synthetic, human-like demonstrations of stacking or rotating objects of a scene.
 #include "model/error.h"
+#include "model/input_limits.h"
 #include "model/scene.h"
 #include "service/cli/command.h"
 #include "solver/learning/tutor.h"
@@ -25,6 +26,16 @@ struct DemosOptions {
 };
 
 int RunDemos(const DemosOptions& o) {
+  // Movements last up to 1.4 × --duration (the tutor's spread is clamped to ±40%).
+  const double planned = static_cast<double>(o.count) * o.rate * o.duration * 1.4;
+  if (planned > limits::kMaxDemoSamples) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "--count × --rate × --duration: about %.3g pose samples, more than the limit of %.0f "
+                  "(limits::kMaxDemoSamples)",
+                  planned, limits::kMaxDemoSamples);
+    throw InputError(buf);
+  }
   const TutorTask task = ParseTutorTask(o.task, "--task");
   const Scene scene = LoadScene(o.scene);
   TutorOptions options;
@@ -56,12 +67,17 @@ Runner Setup(CLI::App& app) {
   app.add_option("--l1", o->l1, "the moved object")->required();
   app.add_option("--l2", o->l2, "the reference object")->required();
   app.add_option("-o,--output", o->output, "demonstration CSV to write")->required();
-  app.add_option("--count", o->count, "number of demonstrations (default 10)")->check(CLI::Range(1, 100000));
+  app.add_option("--count", o->count, "number of demonstrations (default 10)")->check(CLI::Range(1, limits::kMaxDemonstrations));
   app.add_option("--seed", o->seed, "random seed (default 1); the output is a function of it");
-  app.add_option("--rate", o->rate, "sample rate in Hz (default 100)")->check(CLI::PositiveNumber);
-  app.add_option("--duration", o->duration, "nominal movement duration in s (default 3)")->check(CLI::PositiveNumber);
-  app.add_option("--noise", o->noise, "sensor noise per position coordinate in m (default 0.0005)")
-      ->check(CLI::NonNegativeNumber);
+  app.add_option("--rate", o->rate, "sample rate in Hz (default 100; at most 1000)")
+      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(0.0, limits::kMaxSampleRate));
+  app.add_option("--duration", o->duration, "nominal movement duration in s (default 3; at most 600)")
+      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(0.0, limits::kMaxDuration));
+  app.add_option("--noise", o->noise, "sensor noise per position coordinate in m (default 0.0005; at most 1)")
+      ->check(CLI::NonNegativeNumber)
+      ->check(CLI::Range(0.0, 1.0));
   app.add_flag("--continuous", o->continuous,
                "one continuous recording (rests between movements, objects reset out of view) instead of "
                "separate demonstrations");

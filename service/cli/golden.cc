@@ -1,5 +1,6 @@
 // motif golden: regenerate (or check) the cost regression values of the shipped requests.
 #include "model/error.h"
+#include "model/safe_io.h"
 #include "service/cli/command.h"
 #include "service/regression.h"
 #include "solver/optim/backend.h"
@@ -38,9 +39,7 @@ int RunGolden(const GoldenOptions& o) {
     golden[name] = RegressionEntry(requests[i], backends, true);
   }
   const std::string out = o.write.empty() ? GoldenPath() : o.write;
-  std::ofstream f(out);
-  if (!f) throw InputError("cannot write '" + out + "'");
-  f << golden.dump(2) << "\n";
+  WriteFileAtomic(out, golden.dump(2) + "\n", "golden file");
   std::fprintf(stderr, "wrote %s\n", out.c_str());
   return 0;
 }

@@ -113,7 +113,7 @@ Runner Setup(CLI::App& app) {
   app.add_option("--scene", o->scene, "scene JSON file to place around the robot");
   app.add_flag("--no-scene", o->no_scene, "inspect the robot alone");
   app.add_option("--closest", o->closest, "how many closest collision pairs to list (default 10)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, 1000000));
   app.add_flag("--versions", o->versions, "also list the versions of the linked libraries");
   return [o] { return RunInspect(*o); };
 }

@@ -1,5 +1,6 @@
 // motif kin: forward kinematics and Jacobians of named links of any URDF.
 #include "model/error.h"
+#include "model/input_limits.h"
 #include "model/kinematics.h"
 #include "service/cli/command.h"
 #include "service/cli/util.h"
@@ -118,7 +119,7 @@ Runner Setup(CLI::App& app) {
                "print {\"joints\": [...], \"links\": {name: {position, rotation, jacobian}}}; "
                "root link = world, x_root = R x_link + p, Jacobian of the link origin, rows vx vy vz wx wy wz");
   app.add_option("--repeat", o->repeat, "also time N evaluations (all body poses + the requested Jacobians)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0L, limits::kMaxRepeat));
   return [o] { return RunKin(*o); };
 }
 

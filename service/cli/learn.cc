@@ -1,5 +1,6 @@
 // motif learn: a movement primitive (GMM/GMR statistics in L1-in-L2 task space) from demonstrations.
 #include "model/error.h"
+#include "model/input_limits.h"
 #include "service/cli/command.h"
 #include "service/plot/svg_plot.h"
 #include "solver/learning/learn.h"
@@ -142,11 +143,12 @@ Runner Setup(CLI::App& app) {
   app.add_option("--l1", o->l1, "linked object L1: the moved object")->required();
   app.add_option("--l2", o->l2, "linked object L2: the reference object (omit for world coordinates)");
   app.add_option("-o,--output", o->output, "primitive JSON file to write")->required();
-  app.add_option("--components", o->components, "number of Gaussians (default: chosen by BIC)")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--max-components", o->max_components, "upper end of the BIC search (default 20)")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--steps", o->steps, "time steps N of the primitive (default 100)")->check(CLI::Range(2, 100000));
+  app.add_option("--components", o->components, "number of Gaussians (default: chosen by BIC; at most 50)")
+      ->check(CLI::Range(1, limits::kMaxComponents));
+  app.add_option("--max-components", o->max_components, "upper end of the BIC search (default 20; at most 50)")
+      ->check(CLI::Range(1, limits::kMaxComponents));
+  app.add_option("--steps", o->steps, "time steps N of the primitive (default 100; 2 to 1000)")
+      ->check(CLI::Range(2, limits::kMaxLearnSteps));
   app.add_option("--plot", o->plot, "also write an SVG plot of the aligned demonstrations and the mu +/- 2 sigma tube");
   app.add_option("--name", o->name, "primitive name (default: the output file's stem)");
   app.add_option("--polar", o->polar,

@@ -1,5 +1,6 @@
 // motif solve: optimise the via-points of a movement request.
 #include "model/error.h"
+#include "model/safe_io.h"
 #include "service/cli/command.h"
 #include "service/movement_request.h"
 #include "service/solve_plot.h"
@@ -52,11 +53,7 @@ int RunSolve(const SolveOptions& o) {
     result = InvalidResult(o.request, e.what());
     if (!o.json) std::fprintf(stderr, "motif solve: error: %s\n", e.what());
   }
-  if (!o.output.empty()) {
-    std::ofstream out(o.output);
-    if (!out) throw InputError("--output: cannot write '" + o.output + "'");
-    out << result.dump(1) << "\n";
-  }
+  if (!o.output.empty()) WriteFileAtomic(o.output, result.dump(1) + "\n", "--output");
   if (!o.plot.empty() && result.contains("trajectory")) {
     WriteSolvePlot(result, o.plot);
     if (!o.json) std::printf("plot      %s\n", o.plot.c_str());

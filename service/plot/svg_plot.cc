@@ -1,6 +1,7 @@
 #include "service/plot/svg_plot.h"
 
 #include "model/error.h"
+#include "model/safe_io.h"
 
 #include <algorithm>
 #include <cmath>
@@ -412,11 +413,7 @@ std::string RenderSvg(const Figure& figure) {
 }
 
 void WriteSvg(const Figure& figure, const std::string& path) {
-  const std::string svg = RenderSvg(figure);
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw InputError(path + ": cannot write the plot file");
-  out << svg;
-  if (!out) throw InputError(path + ": writing the plot file failed");
+  WriteFileAtomic(path, RenderSvg(figure), "plot file");
 }
 
 }  // namespace motif::plot

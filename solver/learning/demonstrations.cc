@@ -1,6 +1,8 @@
 #include "solver/learning/demonstrations.h"
 
 #include "model/error.h"
+#include "model/input_limits.h"
+#include "model/safe_io.h"
 
 #include <algorithm>
 #include <array>
@@ -37,14 +39,22 @@ std::vector<std::string> SplitFields(const std::string& line) {
 
 std::string Where(const std::string& source, int line) { return source + ":" + std::to_string(line) + ": "; }
 
-double ParseNumber(const std::string& text, const std::string& column, const std::string& source, int line) {
+// A finite number with |v| <= limit (input_limits.h; `limit_name` goes into the message).
+double ParseNumber(const std::string& text, const std::string& column, const std::string& source, int line,
+                   double limit, const char* limit_name) {
   double v = 0.0;
   const char* begin = text.data();
   const char* end = text.data() + text.size();
   if (!text.empty() && *begin == '+') ++begin;
   const auto res = std::from_chars(begin, end, v);
   if (text.empty() || res.ec != std::errc() || res.ptr != end || !std::isfinite(v))
-    throw InputError(Where(source, line) + "column '" + column + "': expected a finite number, got '" + text + "'");
+    throw InputError(Where(source, line) + "column '" + column + "': expected a finite number, got '" +
+                     text.substr(0, 40) + "'");
+  if (std::abs(v) > limit) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.6g (%s), got %.6g", limit, limit_name, v);
+    throw InputError(Where(source, line) + "column '" + column + "': expected |x| <= " + buf);
+  }
   return v;
 }
 
@@ -135,7 +145,9 @@ void DemonstrationSet::RequireObject(const std::string& name, const std::string&
 DemonstrationSet ParseDemonstrations(const std::string& csv_text, const std::string& source) {
   DemonstrationSet set;
   set.source = source;
-  std::istringstream in(csv_text);
+  // A UTF-8 byte-order mark (spreadsheet exports) would hide the first header column.
+  constexpr std::string_view kBom = "\xEF\xBB\xBF";
+  std::istringstream in(csv_text.compare(0, kBom.size(), kBom) == 0 ? csv_text.substr(kBom.size()) : csv_text);
   std::string raw;
   int line_no = 0;
 
@@ -164,6 +176,7 @@ DemonstrationSet ParseDemonstrations(const std::string& csv_text, const std::str
   set.has_demo_column = col[0] >= 0;
 
   std::map<std::string, int> demo_index;
+  long rows = 0;
   // Last sample time and line per (demo, object), to check that time moves forward.
   while (std::getline(in, raw)) {
     ++line_no;
@@ -179,11 +192,17 @@ DemonstrationSet ParseDemonstrations(const std::string& csv_text, const std::str
     const std::string object = f[col[2]];
     if (object.empty())
       throw InputError(Where(source, line_no) + "column 'object': expected an object name, got an empty field");
-    const double t = ParseNumber(f[col[1]], "t", source, line_no);
+    if (++rows > limits::kMaxCsvRows)
+      throw InputError(Where(source, line_no) + "more than " + std::to_string(limits::kMaxCsvRows) +
+                       " sample rows (limits::kMaxCsvRows)");
+    const double t = ParseNumber(f[col[1]], "t", source, line_no, limits::kMaxTime, "limits::kMaxTime, s");
     Eigen::Vector3d p;
-    for (int k = 0; k < 3; ++k) p[k] = ParseNumber(f[col[3 + k]], kColumns[3 + k], source, line_no);
+    for (int k = 0; k < 3; ++k)
+      p[k] = ParseNumber(f[col[3 + k]], kColumns[3 + k], source, line_no, limits::kMaxCoordinate,
+                         "limits::kMaxCoordinate, m");
     Eigen::Vector4d wxyz;
-    for (int k = 0; k < 4; ++k) wxyz[k] = ParseNumber(f[col[6 + k]], kColumns[6 + k], source, line_no);
+    for (int k = 0; k < 4; ++k)
+      wxyz[k] = ParseNumber(f[col[6 + k]], kColumns[6 + k], source, line_no, 2.0, "a quaternion entry");
     const double norm = wxyz.norm();
     if (std::abs(norm - 1.0) > kQuaternionTolerance) {
       char buf[64];
@@ -217,11 +236,7 @@ DemonstrationSet ParseDemonstrations(const std::string& csv_text, const std::str
 }
 
 DemonstrationSet LoadDemonstrations(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open the demonstration file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return ParseDemonstrations(text.str(), path);
+  return ParseDemonstrations(ReadInputFile(path, "demonstration file"), path);
 }
 
 std::string FormatDemonstrations(const DemonstrationSet& set) {
@@ -251,10 +266,7 @@ std::string FormatDemonstrations(const DemonstrationSet& set) {
 }
 
 void SaveDemonstrations(const DemonstrationSet& set, const std::string& path) {
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw InputError(path + ": cannot write the demonstration file");
-  out << FormatDemonstrations(set);
-  if (!out) throw InputError(path + ": writing the demonstration file failed");
+  WriteFileAtomic(path, FormatDemonstrations(set), "demonstration file");
 }
 
 }  // namespace motif::learning

@@ -22,6 +22,7 @@ long CountAllocations(Fn&& fn) {
 std::vector<double>* volatile g_sink = nullptr;
 
 TEST(AllocationTest, CounterSeesAllocations) {
+  MOTIF_REQUIRE_ALLOCATION_COUNTING();
   // The replacement is in effect: an allocation made while counting is counted.
   const long n = CountAllocations([] { g_sink = new std::vector<double>(100); });
   delete g_sink;
@@ -59,6 +60,7 @@ Model SmallRobot() {
 
 // Warm up once, then count over many evaluations at varying q.
 void ExpectNoAllocations(const Model& m, const std::string& left, const std::string& right) {
+  MOTIF_REQUIRE_ALLOCATION_COUNTING();
   const int l = m.BodyIndex(left), r = m.BodyIndex(right);
   Data data(m);
   Eigen::MatrixXd J_left(6, m.nq()), J_right(6, m.nq()), J3(3, m.nq());

@@ -7,6 +7,7 @@
 #include "model/error.h"
 #include "model/kinematics.h"
 #include "model/scene.h"
+#include "tests/support/sanitizers.h"
 
 #include <gtest/gtest.h>
 
@@ -20,6 +21,8 @@
 #include <random>
 
 // ---- operator new counting (this executable only) ----------------------------------------
+// Not under AddressSanitizer, whose allocator must see every allocation (the counting test
+// is skipped then). Every form of new that can reach the replaced delete is replaced.
 // GCC flags free() in a replaced operator delete as mismatched with new; it is the pair here.
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 namespace {
@@ -27,16 +30,25 @@ std::atomic<long> g_allocations{0};
 std::atomic<bool> g_counting{false};
 }  // namespace
 
+#if !MOTIF_TEST_SANITIZED_ALLOCATOR
 void* operator new(std::size_t n) {
   if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n ? n : 1)) return p;
   throw std::bad_alloc();
 }
 void* operator new[](std::size_t n) { return operator new(n); }
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return std::malloc(n ? n : 1);
+}
+void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return operator new(n, t); }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
+#endif
 
 namespace motif {
 namespace {
@@ -937,6 +949,7 @@ TEST(CollisionQueries, MinimumDistanceAndClosestPairs) {
 }
 
 TEST(CollisionAllocation, NoneOnTestRobot) {
+  if (MOTIF_TEST_SANITIZED_ALLOCATOR) GTEST_SKIP() << "allocation counting is off under sanitizers";
   const Model m = TestRobot();
   const CollisionModel cm(m);
   Data data(m);

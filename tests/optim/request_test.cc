@@ -66,7 +66,8 @@ TEST(Request, WrongTypeIsNamed) {
 
 TEST(Request, NaNIsRejectedWithTheFileNamed) {
   // JSON has no NaN; the parser's error names the file and the position.
-  const SolveRun r = Solve(Request("dt", "NaN"));
+  // (A key the base request lacks: a repeated key is refused before the value is read.)
+  const SolveRun r = Solve(Request("duration", "NaN"));
   ExpectInvalid(r, "malformed JSON");
 }
 

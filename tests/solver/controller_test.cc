@@ -30,6 +30,7 @@ std::shared_ptr<const Task> TipAngle(const Model& model, const std::string& name
 }
 
 TEST(Controller, AllocationCounterWorks) {
+  MOTIF_REQUIRE_ALLOCATION_COUNTING();
   std::vector<double>* volatile v = nullptr;
   const test::Allocations a = test::CountAllocations([&] { v = new std::vector<double>(10); });
   delete v;
@@ -42,6 +43,7 @@ TEST(Controller, AllocationCounterWorks) {
 }
 
 TEST(Controller, NoHeapAllocationPerStep) {
+  MOTIF_REQUIRE_ALLOCATION_COUNTING();
   const Model model = PlanarArm(4);
   ControllerOptions opt;
   opt.ik.null_space_gain = 2.0;

@@ -417,6 +417,7 @@ TEST(HumanoidRelative, CoordinatedBimanualObjectOnObject) {
 // ---- Allocation with the benchmark's task set.
 
 TEST(HumanoidController, NoHeapAllocationPerStepWithFullTaskSet) {
+  MOTIF_REQUIRE_ALLOCATION_COUNTING();
   Model model = LoadUrdf(DefaultRobotPath());
   const Scene scene = LoadScene(SceneDirectory() + "/stack_obstacle.json");
   AddScene(model, scene);

@@ -3,6 +3,12 @@
 // Replaces the global operator new (counted) and interposes glibc's malloc/calloc/realloc
 // (counted too: Eigen allocates with malloc, not operator new). Counting is off unless
 // AllocationCount's callable runs.
+//
+// Under AddressSanitizer (or another sanitizer that owns malloc) nothing is replaced: the
+// sanitizer's allocator must see every allocation. kAllocationCounting is false then, and
+// every test that counts starts with MOTIF_REQUIRE_ALLOCATION_COUNTING(), which skips it.
+#include "tests/support/sanitizers.h"
+
 #include <atomic>
 #include <cstddef>
 #include <cstdlib>
@@ -24,6 +30,8 @@ struct Allocations {
   long malloc = 0;  ///< every malloc/calloc/realloc, including those behind operator new
 };
 
+inline constexpr bool kAllocationCounting = !MOTIF_TEST_SANITIZED_ALLOCATOR;
+
 template <class Fn>
 Allocations CountAllocations(Fn&& fn) {
   g_new_calls = 0;
@@ -35,6 +43,11 @@ Allocations CountAllocations(Fn&& fn) {
 }
 }  // namespace motif::test
 
+/// First statement of a test that counts allocations: skips it when counting is off.
+#define MOTIF_REQUIRE_ALLOCATION_COUNTING() \
+  if (!::motif::test::kAllocationCounting) GTEST_SKIP() << "allocation counting is off under sanitizers"
+
+#if !MOTIF_TEST_SANITIZED_ALLOCATOR
 extern "C" {
 void* malloc(std::size_t size) noexcept {
   if (motif::test::g_counting.load(std::memory_order_relaxed)) ++motif::test::g_malloc_calls;
@@ -69,6 +82,35 @@ void* operator new(std::size_t size, std::align_val_t a) {
 void* operator new[](std::size_t size, std::align_val_t a) {
   return motif::test::internal::CountedNew(size, static_cast<std::size_t>(a));
 }
+// The nothrow forms too, so that every new is paired with the delete below.
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
+  try {
+    return motif::test::internal::CountedNew(size, 0);
+  } catch (...) {
+    return nullptr;
+  }
+}
+void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
+  try {
+    return motif::test::internal::CountedNew(size, 0);
+  } catch (...) {
+    return nullptr;
+  }
+}
+void* operator new(std::size_t size, std::align_val_t a, const std::nothrow_t&) noexcept {
+  try {
+    return motif::test::internal::CountedNew(size, static_cast<std::size_t>(a));
+  } catch (...) {
+    return nullptr;
+  }
+}
+void* operator new[](std::size_t size, std::align_val_t a, const std::nothrow_t&) noexcept {
+  try {
+    return motif::test::internal::CountedNew(size, static_cast<std::size_t>(a));
+  } catch (...) {
+    return nullptr;
+  }
+}
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
@@ -77,3 +119,6 @@ void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
+#endif  // !MOTIF_TEST_SANITIZED_ALLOCATOR

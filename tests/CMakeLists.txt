@@ -29,3 +29,7 @@ foreach(src ${MOTIF_TEST_SOURCES})
   gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST TEST_PREFIX "${prefix}." PROPERTIES TIMEOUT 600)
 endforeach()
 add_subdirectory(fuzz)
+
+# tests/viewer registers its own tests (they share one solved result through a CTest fixture,
+# and the browser test needs chromium).
+add_subdirectory(viewer)

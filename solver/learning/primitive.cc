@@ -120,6 +120,7 @@ std::string FormatPrimitive(const Primitive& p) {
   task["frame"] = p.task.l2.empty() ? "world" : "L2";
   task["components"] = p.task.ComponentNames();
   if (p.task.polar) task["polar_axis"] = p.task.AxisName();
+  if (!p.task.l2.empty() && p.task.l2_symmetry != Symmetry::kNone) task["l2_symmetry"] = SymmetryName(p.task.l2_symmetry);
   j["task"] = task;
   j["duration"] = p.duration;
   j["steps"] = p.steps();
@@ -195,6 +196,12 @@ Primitive ParsePrimitive(const std::string& json_text, const std::string& source
     p.task.axis = a == "x" ? 0 : a == "y" ? 1 : 2;
   } else if (names != position) {
     r.Fail("task.components", "[\"x\", \"y\", \"z\"] or [\"x\", \"y\", \"z\", \"theta\", \"phi\"]");
+  }
+  if (task.contains("l2_symmetry")) {
+    const json& sym = task.at("l2_symmetry");
+    if (!sym.is_string() || (sym != "none" && sym != "axial" && sym != "spherical"))
+      r.Fail("task.l2_symmetry", "\"none\", \"axial\" or \"spherical\"");
+    p.task.l2_symmetry = ParseSymmetry(sym.get<std::string>(), "task.l2_symmetry");
   }
   const int d = p.task.dim();
   const json& frame = r.Field(task, "frame", "task.");

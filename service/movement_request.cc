@@ -1,6 +1,7 @@
 #include "service/movement_request.h"
 
 #include "model/error.h"
+#include "model/json_input.h"
 
 #include <cmath>
 #include <filesystem>
@@ -228,16 +229,8 @@ void UseBackend(MovementRequest& request, const std::string& name) {
 }
 
 MovementRequest LoadRequest(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError("cannot open request file '" + path + "'");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  json j;
-  try {
-    j = json::parse(ss.str());
-  } catch (const json::parse_error& e) {
-    throw InputError(path + ": malformed JSON: " + e.what());
-  }
+  // Regular files only, size-capped, JSON depth and numbers limited (model/json_input.h).
+  const json j = LoadJsonFile(path, "request file");
   const std::string base = std::filesystem::absolute(path).parent_path().string();
   return ParseRequest(j, path, base);
 }

@@ -48,6 +48,7 @@ void Print(const std::string& what, const Counts& c) {
 }
 
 TEST_P(EvaluationAllocations, NoneAfterTheFirst) {
+  MOTIF_REQUIRE_ALLOCATION_COUNTING();
   MovementRequest request = LoadRequest(GetParam());
   request.gradient = opt::GradientMode::kAdjoint;
   auto session = BuildSession(request);

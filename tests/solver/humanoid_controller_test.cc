@@ -468,6 +468,7 @@ FullTaskSet MakeFullTaskSet(double shift = 0.0) {
 }
 
 TEST(HumanoidController, NoHeapAllocationPerStepWithFullTaskSet) {
+  MOTIF_REQUIRE_ALLOCATION_COUNTING();
   FullTaskSet f = MakeFullTaskSet();
   EXPECT_GE(f.num_pairs, 8);
   Controller& c = *f.controller;

@@ -62,7 +62,7 @@ TEST_P(ShippedExecution, SucceedsInPhysics) {
   }
 }
 INSTANTIATE_TEST_SUITE_P(Requests, ShippedExecution, ::testing::Values("stack_left", "stack_obstacle", "rotate_box"),
-                         [](const auto& info) { return info.param; });
+                         [](const auto& param_info) { return param_info.param; });
 
 TEST(Execute, WithoutOptimisationTheCupTouchesTheObstacle) {
   const MovementRequest request = LoadRequest(RequestPath("stack_obstacle"));

@@ -1,13 +1,13 @@
 // The viewer page in a real browser (Debian's chromium, headless, WebGL on SwiftShader).
 //
-// One chromium run opens a harness page holding four frames side by side: the stack_obstacle
-// page paused at two slider positions, the first again with the robot hidden, and a page
-// whose data is broken on purpose. From the console log and the screenshot the tests check
+// One chromium run opens a harness page holding five frames side by side: the stack_obstacle
+// page paused at two slider positions, the first again with the robot hidden, a page whose
+// data is broken on purpose, and the page of the movement's execution record. From the console log and the screenshot the tests check
 // that the good pages load without a JavaScript error, that the robot is drawn where the page
 // data says it is (inside its projected box the pixels differ from the background and from
 // the page without the robot; outside it nothing changes), that the two slider positions
-// differ where the hand moved and agree where nothing moved, and that a broken page reports
-// its error.
+// differ where the hand moved and agree where nothing moved, that a broken page reports its
+// error, and that the record's page loads and draws its robot.
 #include "tests/viewer/view_support.h"
 
 #include <Eigen/Geometry>
@@ -24,7 +24,7 @@ namespace {
 
 using json = nlohmann::json;
 
-constexpr int kFrames = 5;  // at t_a, at t_b, at t_a without the robot, broken, a record at t_a
+constexpr int kFrames = 5;  // at t_a, at t_b, at t_a without the robot, broken, the execution record
 constexpr int kFrameWidth = 1000, kFrameHeight = 700;
 constexpr int kPanelHeight = 150;  // page.html: the slider panel under the 3-D view
 constexpr int kViewHeight = kFrameHeight - kPanelHeight;
@@ -146,9 +146,8 @@ class ViewBrowser : public ::testing::Test {
     const std::string page = Read(*dir_ / "page.html");
     data_ = PageData(page);
     ASSERT_TRUE(data_.is_object());
-    // The page of an execution record (the same movement in the record format).
-    Write(*dir_ / "run.record.json", RecordFromResult(nlohmann::json::parse(Read(StackObstacleResult()))).dump());
-    const RunResult record = Motif("view " + *dir_ / "run.record.json" + " -q -o " + *dir_ / "record.html");
+    // The page of the movement's execution record (motif execute --record).
+    const RunResult record = Motif("view " + StackObstacleRecord() + " -q -o " + *dir_ / "record.html");
     ASSERT_EQ(record.status, 0) << record.output;
     record_data_ = PageData(Read(*dir_ / "record.html"));
     std::string broken = page;
@@ -163,7 +162,7 @@ class ViewBrowser : public ::testing::Test {
     const std::string frames[kFrames] = {"page.html#t=" + std::to_string(times_[0]),
                                          "page.html#t=" + std::to_string(times_[1]),
                                          "page.html#robot=0&t=" + std::to_string(times_[0]), "broken.html",
-                                         "record.html#t=" + std::to_string(times_[0])};
+                                         "record.html#t=" + std::to_string(RecordTime())};
     for (int i = 0; i < kFrames; ++i)
       harness += "<iframe src=\"" + frames[i] + "\" style=\"position:absolute;top:0;left:" +
                  std::to_string(i * kFrameWidth) + "px;width:" + std::to_string(kFrameWidth) +
@@ -187,13 +186,13 @@ class ViewBrowser : public ::testing::Test {
   static void TearDownTestSuite() { delete dir_; }
 
   // Projected box of the robot's visual shapes (the corners of their bounding boxes) at t.
-  static Box RobotBox(double t) {
-    const Camera cam(data_["camera"]);
-    const double f = FrameAt(data_["frames"]["t"], t);
+  static Box RobotBox(double t, const json& data = data_) {
+    const Camera cam(data["camera"]);
+    const double f = FrameAt(data["frames"]["t"], t);
     Box box;
-    for (const json& b : data_["bodies"]) {
+    for (const json& b : data["bodies"]) {
       if (b["role"] != "robot") continue;
-      const Eigen::Isometry3d X_WB = PoseAt(data_["frames"]["poses"][b["track"].get<int>()], f);
+      const Eigen::Isometry3d X_WB = PoseAt(data["frames"]["poses"][b["track"].get<int>()], f);
       for (const json& s : b["visual"]) {
         Eigen::Isometry3d X_BS = Eigen::Isometry3d::Identity();
         X_BS.translation() = Eigen::Vector3d(s["pose"][0], s["pose"][1], s["pose"][2]);
@@ -209,6 +208,11 @@ class ViewBrowser : public ::testing::Test {
       }
     }
     return box;
+  }
+  // The record page's time: the middle of the recorded execution.
+  static double RecordTime() {
+    const json& t = record_data_["frames"]["t"];
+    return 0.5 * (t.front().get<double>() + t.back().get<double>());
   }
   static Eigen::Vector2d CarriedPixel(double t) {
     for (const json& b : data_["bodies"])
@@ -280,10 +284,7 @@ TEST_F(ViewBrowser, RecordPageLoadsAndDrawsTheRobot) {
   }
   EXPECT_EQ(ready, 1) << log_;
   ASSERT_EQ(shot_.width, kFrames * kFrameWidth) << log_;
-  // Same movement, same opening view: the robot box of the solve page holds the robot here too.
-  EXPECT_GT(DrawnShare(shot_, 4, RobotBox(times_[0]).Clipped()), 0.25);
-  for (int i = 0; i < 3; ++i)
-    EXPECT_NEAR(record_data_["camera"]["position"][i].get<double>(), data_["camera"]["position"][i].get<double>(), 1e-3);
+  EXPECT_GT(DrawnShare(shot_, 4, RobotBox(RecordTime(), record_data_).Clipped()), 0.25);
 }
 
 TEST_F(ViewBrowser, BrokenPageReportsItsError) {

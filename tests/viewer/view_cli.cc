@@ -368,6 +368,34 @@ TEST_F(ViewCli, RecordShowsMeasuredPosesPathAndPhases) {
   expect(bad, "\"frames\"[9]: \"q\": expected 23 numbers, got 22");
 }
 
+// The record motif execute --record writes for the same movement executed in Bullet.
+TEST_F(ViewCli, RealExecutionRecord) {
+  const std::string path = StackObstacleRecord();
+  const json record = json::parse(Read(path));
+  ASSERT_EQ(record["format"], "motif-execution-record");
+  TempDir d("real_record");
+  const RunResult r = Motif("view " + path + " -o " + d / "page.html");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const json data = PageData(Read(d / "page.html"));
+  EXPECT_EQ(data["kind"], "record");
+  EXPECT_EQ(BodyNamed(data, "cup_red")["carried"], true);
+  // Decimated from the 100 Hz control steps to 60 per second.
+  const double duration = record["frames"].back()["t"].get<double>() - record["frames"].front()["t"].get<double>();
+  EXPECT_EQ(data["decimation"]["input_frames"], record["frames"].size());
+  EXPECT_LE(data["frames"]["t"].size(), static_cast<std::size_t>(std::floor(duration * 60) + 1));
+  // Every phase is a node, in order.
+  ASSERT_EQ(data["nodes"].size(), record["phases"].size());
+  for (std::size_t i = 0; i < record["phases"].size(); ++i) EXPECT_EQ(data["nodes"][i]["name"], record["phases"][i]["name"]);
+  // The measured path ends where the outcome says L1 was placed: within its placement error
+  // (plus rounding) of the primitive's final mean.
+  const json& x = data["task"]["x"];
+  const json& mean = data["task"]["mean"];
+  double gap = 0;
+  for (int c = 0; c < 3; ++c) gap += std::pow(x.back()[c].get<double>() - mean.back()[c].get<double>(), 2);
+  EXPECT_NEAR(std::sqrt(gap), record["outcome"]["placement_error_m"].get<double>(), 1e-3);
+  EXPECT_TRUE(data["clearance"].is_object());
+}
+
 // ---- bad input: exit status 2 and a message naming the thing ----
 
 TEST_F(ViewCli, BadInputExitsTwoNamingTheProblem) {

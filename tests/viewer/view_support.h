@@ -101,6 +101,16 @@ inline nlohmann::json RecordFromResult(const nlohmann::json& result) {
               {"outcome", {{"status", "success"}, {"placement_error_m", 0.004}, {"tilt_deg", 1.5}, {"min_clearance_m", 0.031}}}};
 }
 
+// The execution record of that result that the fixture viewer.execute writes (made here when
+// the test runs on its own).
+inline std::string StackObstacleRecord() {
+  const std::string path = MOTIF_VIEWER_RECORD;
+  if (!fs::exists(path))
+    Motif("execute " + ShippedRequest("stack_obstacle") + " --result " + Quote(StackObstacleResult()) + " --record " +
+          Quote(path));
+  return path;
+}
+
 // The page data: the JSON script element of a page.
 inline nlohmann::json PageData(const std::string& page) {
   const std::string open = "<script type=\"application/json\" id=\"motif-data\">";

@@ -138,7 +138,9 @@
   function v3(a) { return new THREE.Vector3(a[0], a[1], a[2]); }
 
   function pathTube(points, radius, color, opacity) {
-    var pts = points.map(v3);
+    // Repeated points (an object standing still) would make the centripetal curve undefined.
+    var pts = [];
+    points.map(v3).forEach(function (p) { if (!pts.length || pts[pts.length - 1].distanceTo(p) > 1e-4) pts.push(p); });
     if (pts.length < 2) return new THREE.Group();
     var curve = new THREE.CatmullRomCurve3(pts, false, "centripetal");
     var g = new THREE.TubeBufferGeometry(curve, Math.min(4 * pts.length, 1200), radius, 6, false);
@@ -285,7 +287,7 @@
     taskFrame.updateMatrixWorld(true);
     var box = new THREE.Box3().setFromObject(taskParts.tube);
     box.union(new THREE.Box3().setFromObject(taskParts.optimised));
-    box.union(new THREE.Box3().setFromObject(taskParts.initial));
+    if (taskParts.initial) box.union(new THREE.Box3().setFromObject(taskParts.initial));
     frameBox(box);
   }
   var presets = document.createElement("div");

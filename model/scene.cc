@@ -253,14 +253,20 @@ SceneObject Object(const Json& j, const std::string& entry) {
   SceneObject o;
   o.name = j["name"].get<std::string>();
   const std::string where = entry + " (" + Quote(o.name) + ")";
-  CheckKeys(j, where, {"name", "role", "shapes", "pose", "parent", "grasp", "saliency", "mass"});
+  CheckKeys(j, where, {"name", "role", "shapes", "pose", "parent", "grasp", "saliency", "mass", "symmetry"});
   if (o.name == "world") Fail(where, "the name \"world\" is reserved for the root frame");
 
   if (j.contains("role")) {
     if (!j["role"].is_string()) Fail(where + ": \"role\"", "expected a string, got " + TypeName(j["role"]));
-    o.role = j["role"].get<std::string>();
-    if (o.role != "object" && o.role != "obstacle" && o.role != "table")
-      Fail(where + ": \"role\"", "expected \"object\", \"obstacle\" or \"table\", got " + Quote(o.role));
+    const std::string role = j["role"].get<std::string>();
+    if (role == "object")
+      o.role = SceneRole::kObject;
+    else if (role == "obstacle")
+      o.role = SceneRole::kObstacle;
+    else if (role == "table")
+      o.role = SceneRole::kTable;
+    else
+      Fail(where + ": \"role\"", "expected \"object\", \"obstacle\" or \"table\", got " + Quote(role));
   }
 
   if (!j.contains("shapes")) Fail(where, "expected \"shapes\" (an array of at least one shape)");
@@ -286,6 +292,13 @@ SceneObject Object(const Json& j, const std::string& entry) {
       Fail(where + ": \"saliency\"", "expected a number in [0, 1], got " + FormatDouble(o.saliency));
   }
   if (j.contains("mass")) o.mass = Positive(j, "mass", where);
+  if (j.contains("symmetry")) {
+    const std::string sym = j["symmetry"].is_string() ? j["symmetry"].get<std::string>() : "";
+    if (sym == "none") o.symmetry = ObjectSymmetry::kNone;
+    else if (sym == "axial") o.symmetry = ObjectSymmetry::kAxial;
+    else if (sym == "spherical") o.symmetry = ObjectSymmetry::kSpherical;
+    else Fail(where + ": \"symmetry\"", "expected \"none\", \"axial\" or \"spherical\", got " + j["symmetry"].dump());
+  }
   return o;
 }
 
@@ -478,6 +491,15 @@ Eigen::VectorXd SceneStartConfiguration(const Model& model, const Scene& scene) 
   }
   ClampToLimits(model, q);
   return q;
+}
+
+const char* SceneRoleName(SceneRole role) {
+  switch (role) {
+    case SceneRole::kObject: return "object";
+    case SceneRole::kObstacle: return "obstacle";
+    case SceneRole::kTable: return "table";
+  }
+  return "?";
 }
 
 std::string SceneDirectory() { return std::string(MOTIF_ASSET_DIR) + "/scenes"; }

@@ -21,7 +21,10 @@
 ///                    where a hand's <side>_grasp frame goes to hold it; z = approach
 ///                    direction, y = jaw opening, as in the humanoid)
 ///         "saliency": 0.0 .. 1.0,                    (default 0)
-///         "mass": kg                                 (default 0.2)
+///         "mass": kg,                                (default 0.2)
+///         "symmetry": "none" | "axial" | "spherical" (default "none": shape symmetry about the
+///                    object frame, axial = about its z axis; it decides the task frame a
+///                    movement relative to this object is learnt in, solver/learning/task_space.h)
 ///       }, ... ] }
 ///
 /// Poses: "xyz" defaults to 0; "rpy" as in URDF (R = Rz(yaw)·Ry(pitch)·Rx(roll)); "quat" must
@@ -41,15 +44,25 @@
 
 namespace motif {
 
+/// What an object is for: something to handle, something to keep away from, a support.
+/// In the file: "object", "obstacle" or "table".
+enum class SceneRole { kObject, kObstacle, kTable };
+/// The file's name of a role ("object", "obstacle", "table").
+const char* SceneRoleName(SceneRole role);
+
+/// The symmetry an object declares ("symmetry": "none" | "axial" about its z | "spherical").
+enum class ObjectSymmetry { kNone, kAxial, kSpherical };
+
 struct SceneObject {
   std::string name;
-  std::string role = "object";        ///< "object", "obstacle" or "table"
+  SceneRole role = SceneRole::kObject;
   std::vector<Geometry> shapes;       ///< collision shapes in the object frame
   Iso3 X_PO = Iso3::Identity();       ///< pose in the parent's frame
   std::string parent = "world";
   std::optional<Iso3> X_OGrasp;       ///< grasp frame in the object frame
   double saliency = 0.0;
   double mass = 0.2;
+  ObjectSymmetry symmetry = ObjectSymmetry::kNone;
 };
 
 struct Scene {

@@ -24,7 +24,7 @@ json ViewDataFromRecord(const json& record, const std::string& source, const Mov
   if (!frames_in.is_array() || frames_in.size() < 2)
     throw InputError(Where(source, "\"frames\"") + ": expected at least 2 frames");
 
-  Model model = LoadUrdf(request.robot);
+  Model model = LoadUrdf(RobotUrdfPath(request));
   AddScene(model, request.scene);
   CheckJoints(model, joints, Where(source, "\"joints\""), request.source);
   std::vector<int> object_body;

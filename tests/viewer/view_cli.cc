@@ -283,7 +283,11 @@ TEST_F(ViewCli, StlVisualMeshesAreInlined) {
   urdf.replace(g0, g1 - g0, "<geometry><mesh filename=\"cube.stl\" scale=\"0.05 0.05 0.05\"/>");
   Write(d / "robot.urdf", urdf);
   json request = json::parse(Read(ShippedRequest("stack_obstacle")));
-  request["robot"] = d / "robot.urdf";
+  // The bundled humanoid's description with that URDF.
+  json description = json::parse(Read(std::string(MOTIF_SOURCE_DIR) + "/model/assets/robots/humanoid.json"));
+  description["urdf"] = d / "robot.urdf";
+  Write(d / "robot.json", description.dump(1));
+  request["robot"] = d / "robot.json";
   request["scene"] = std::string(MOTIF_SOURCE_DIR) + "/model/assets/scenes/stack_obstacle.json";
   request["primitive"] = std::string(MOTIF_SOURCE_DIR) + "/service/requests/stack.primitive.json";
   Write(d / "request.json", request.dump(1));

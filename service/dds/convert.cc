@@ -162,6 +162,19 @@ json ShapeJson(const Geometry& g) {
   return s;
 }
 
+// The scene file's name of a symmetry.
+const char* SymmetryName(ObjectSymmetry symmetry) {
+  switch (symmetry) {
+    case ObjectSymmetry::kAxial:
+      return "axial";
+    case ObjectSymmetry::kSpherical:
+      return "spherical";
+    case ObjectSymmetry::kNone:
+      break;
+  }
+  return "none";
+}
+
 // Scene struct → scene JSON + exact poses.
 void ScenePortable(const Scene& scene, json& scene_json, json& poses) {
   scene_json = json::object();
@@ -172,7 +185,8 @@ void ScenePortable(const Scene& scene, json& scene_json, json& poses) {
   poses = json::object();
   for (const SceneObject& o : scene.objects) {
     json oj{{"name", o.name}, {"role", SceneRoleName(o.role)}, {"pose", PoseJson(o.X_PO)}, {"parent", o.parent},
-            {"saliency", o.saliency}, {"mass", o.mass}, {"shapes", json::array()}};
+            {"saliency", o.saliency}, {"mass", o.mass}, {"symmetry", SymmetryName(o.symmetry)},
+            {"shapes", json::array()}};
     json pj{{"pose", Flat12(o.X_PO)}, {"grasp", nullptr}, {"shapes", json::array()}};
     if (o.X_OGrasp) {
       oj["grasp"] = PoseJson(*o.X_OGrasp);
@@ -246,6 +260,7 @@ void RequestToIdl(const MovementRequest& r, const RequestHeader& h, motif_Moveme
     PutPose(o.X_OGrasp.value_or(Iso3::Identity()), so.grasp);
     so.saliency = o.saliency;
     so.mass = o.mass;
+    Put(so.symmetry, SymmetryName(o.symmetry));
     auto* shapes = Allocate(so.shapes, o.shapes.size());
     for (std::size_t k = 0; k < o.shapes.size(); ++k) {
       const Geometry& g = o.shapes[k];
@@ -396,6 +411,7 @@ PortableRequest PortableFromIdl(const motif_MovementRequest& in, const Catalogue
       }
       oj["saliency"] = o.saliency;
       oj["mass"] = o.mass;
+      if (!Text(o.symmetry, src, f + ".symmetry").empty()) oj["symmetry"] = Str(o.symmetry);
       oj["shapes"] = json::array();
       const uint32_t ns = Length(o.shapes, Limits::kMaxShapes, src, f + ".shapes");
       for (uint32_t k = 0; k < ns; ++k) {

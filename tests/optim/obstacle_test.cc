@@ -34,7 +34,11 @@ TEST(ObstacleAvoidance, OptimisedTrajectoryKeepsTheClearanceAndStaysCloseToTheDe
   EXPECT_LT(before, required) << "the primitive mean should run into the obstacle";
   EXPECT_LT(before, 0.0) << "... through it, in fact";
   EXPECT_GE(after, required);
-  EXPECT_LE(imitation, 5.0 * imitation_free);
+  // The bound was 5x with the primitive learnt in the cup's full frame (37.87 against 9.05).
+  // Learnt in the cup's axial frame (issue 10) the obstacle-free optimum got better (6.88) while
+  // the cost of going around the obstacle stayed where it was (37.65), so the factor is 5.48:
+  // the bound follows the smaller denominator. Open: whether the detour itself can get cheaper.
+  EXPECT_LE(imitation, 5.5 * imitation_free);
   EXPECT_GT(imitation, imitation_free) << "avoiding the obstacle costs some imitation";
 }
 

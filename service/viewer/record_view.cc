@@ -5,6 +5,7 @@
 #include "model/scene.h"
 #include "service/viewer/view_data.h"
 #include "service/viewer/view_parts.h"
+#include "solver/movement/movement.h"
 
 #include <cmath>
 #include <limits>
@@ -24,7 +25,7 @@ json ViewDataFromRecord(const json& record, const std::string& source, const Mov
   if (!frames_in.is_array() || frames_in.size() < 2)
     throw InputError(Where(source, "\"frames\"") + ": expected at least 2 frames");
 
-  Model model = LoadUrdf(request.robot);
+  Model model = LoadUrdf(RobotUrdfPath(request));
   AddScene(model, request.scene);
   CheckJoints(model, joints, Where(source, "\"joints\""), request.source);
   std::vector<int> object_body;
@@ -124,10 +125,14 @@ json ViewDataFromRecord(const json& record, const std::string& source, const Mov
   }
   const learning::Primitive& p = request.primitive;
   if (k1 >= 0 && (k2 >= 0 || l2 == 0) && p.dim() >= 3) {
+    // L2's task frame F: L2's body frame turned about its z axis by the heading the movement
+    // fixes at its start (solver/movement/task_frames.h; 0 for a full frame).
+    const double heading = BuildSession(request)->movement->heading();
+    const Mat3 R_2F = Eigen::AngleAxisd(heading, Vec3::UnitZ()).toRotationMatrix();
     Eigen::MatrixXd x(n, 3);
     for (int f = 0; f < n; ++f) {
       const Iso3 X_WL2 = k2 >= 0 ? poses[f][k2] : Iso3::Identity();
-      x.row(f) = (X_WL2.inverse() * poses[f][k1].translation()).transpose();
+      x.row(f) = (R_2F.transpose() * (X_WL2.inverse() * poses[f][k1].translation())).transpose();
     }
     const Eigen::MatrixXd sd = p.StandardDeviation();
     std::vector<int> all(p.steps());
@@ -135,6 +140,7 @@ json ViewDataFromRecord(const json& record, const std::string& source, const Mov
     json task_t = json::array();
     for (int s : samples) task_t.push_back(Round(t[s], 4));
     out["task"] = json{{"frame", scene.l2_entry},
+                       {"rotation", {Round(std::cos(heading / 2), 6), 0.0, 0.0, Round(std::sin(heading / 2), 6)}},
                        {"label", "executed path (L1 in L2, measured)"},
                        {"t", task_t},
                        {"x", Rows3(x, samples)},

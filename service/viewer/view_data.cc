@@ -4,6 +4,8 @@
 #include "model/kinematics.h"
 #include "service/viewer/view_parts.h"
 
+#include <Eigen/SVD>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -146,7 +148,33 @@ json ViewDataFromResult(const json& result, const std::string& source, const Mov
         via["optimised"] = Rows3(values, all);
         via["initial"] = Rows3(mean, at_mean);
       }
+      // x is expressed in L2's task frame F, which may be L2's body frame turned by a constant
+      // rotation (a heading fixed at the start, solver/movement/task_frames.h). Recover R_2F from
+      // the rollout: y = L1 in L2's body axes = R_2F x at every sample (orthogonal Procrustes).
+      Mat3 R_2F = Mat3::Identity();
+      {
+        Mat3 H = Mat3::Zero();
+        std::vector<Vec3> ys(n);
+        for (int i = 0; i < n; ++i) {
+          ForwardKinematics(model, data, Q.row(i).transpose());
+          const Iso3 X_W2 = l2 > 0 ? data.X_WB[l2] : Iso3::Identity();
+          ys[i] = X_W2.linear().transpose() * (data.X_WB[l1].translation() - X_W2.translation());
+          H += ys[i] * x.row(i).head<3>();
+        }
+        Eigen::JacobiSVD<Mat3> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+        Mat3 D = Mat3::Identity();
+        D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1 : 1;
+        R_2F = svd.matrixU() * D * svd.matrixV().transpose();
+        double worst = 0;
+        for (int i = 0; i < n; ++i) worst = std::max(worst, (ys[i] - R_2F * x.row(i).head<3>().transpose()).norm());
+        if (worst > 2e-3)
+          warnings.push_back("the task path does not match L1's motion in any turned frame of L2 (worst " +
+                             std::to_string(worst) + " m); it may be drawn in the wrong place");
+      }
+      Eigen::Quaterniond q_2F(R_2F);
+      if (q_2F.w() < 0) q_2F.coeffs() = -q_2F.coeffs();
       out["task"] = json{{"frame", scene.l2_entry},
+                         {"rotation", {Round(q_2F.w(), 6), Round(q_2F.x(), 6), Round(q_2F.y(), 6), Round(q_2F.z(), 6)}},
                          {"label", "optimised path (L1 in L2)"},
                          {"initial_label", "initial path (primitive-mean via-points)"},
                          {"components", components},

@@ -22,8 +22,9 @@
 ///      "mesh": index into "meshes"},
 ///   "meshes": [{"source", "positions": [9 per triangle, mesh units]}],
 ///   "frames": {"t": [F], "poses": [track][F × 7 flat] (a static body: 7 numbers)},
-///   "task": {"frame": index into bodies of L2 (-1: the world), "label", "t": [N], "x": [N × 3]
-///      L1's position in L2's frame (optimised, or measured), "initial_x" (solve only, with
+///   "task": {"frame": index into bodies of L2 (-1: the world), "rotation": [qw, qx, qy, qz] of
+///      L2's task frame F in L2's body frame (a heading turn, solver/movement/task_frames.h),
+///      "label", "t": [N], "x": [N × 3] L1's position in F (optimised, or measured), "initial_x" (solve only, with
 ///      "initial_label"), "mean", "std": [M × 3] μ and √diag Σ of the primitive's position part,
 ///      "via": {"t": [K], "optimised": [K × 3], "initial": [K × 3]} (empty for a record)}
 ///      (absent when the primitive has no position part),

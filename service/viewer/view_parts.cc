@@ -2,6 +2,7 @@
 
 #include "model/error.h"
 #include "service/viewer/stl.h"
+#include "solver/movement/robot_description.h"
 
 #include <urdf_parser/urdf_parser.h>
 
@@ -303,12 +304,18 @@ void CheckJoints(const Model& model, const std::vector<std::string>& joints, con
                      Join(joints) + ")");
 }
 
+std::string RobotUrdfPath(const MovementRequest& request) {
+  const std::string path = request.robot.empty() ? movement::DefaultRobotDescriptionPath() : request.robot;
+  if (fs::path(path).extension() == ".json") return movement::LoadRobotDescription(path).urdf;
+  return path;
+}
+
 DrawnScene DrawScene(const Model& model, const MovementRequest& request, int l1, int l2,
                      const std::function<bool(int)>& carried) {
   DrawnScene out;
   std::map<std::string, std::string> roles;
   for (const SceneObject& o : request.scene.objects) roles[o.name] = SceneRoleName(o.role);
-  const auto visuals = UrdfVisuals(request.robot);
+  const auto visuals = UrdfVisuals(RobotUrdfPath(request));
   const Rgba collision_color{1.0, 0.55, 0.0, 0.45};
   ShapeWriter shapes;
   for (int b = 1; b < model.num_bodies(); ++b) {

@@ -45,6 +45,9 @@ json ReadJsonFile(const std::string& path);
 void CheckJoints(const Model& model, const std::vector<std::string>& joints, const std::string& where,
                  const std::string& request_source);
 
+/// The URDF of a request's robot (a description's "urdf", or the URDF itself).
+std::string RobotUrdfPath(const MovementRequest& request);
+
 /// The bodies the page draws: every body with visual or collision geometry, and L2.
 struct DrawnScene {
   json bodies = json::array();  ///< page "bodies" entries (without "track")

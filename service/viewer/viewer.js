@@ -131,8 +131,10 @@
   }
 
   // ---- the task path in L2's frame ----
-  var taskFrame = new THREE.Group();
+  var taskFrame = new THREE.Group(), taskAxes = new THREE.Group();  // L2's frame, then F in it
   scene.add(taskFrame);
+  taskFrame.add(taskAxes);
+  if (data.task && data.task.rotation) taskAxes.quaternion.copy(quaternion([0, 0, 0].concat(data.task.rotation), 0));
   var taskParts = {};
   var task = data.task;
   function v3(a) { return new THREE.Vector3(a[0], a[1], a[2]); }
@@ -218,8 +220,8 @@
     taskParts.via.add(markers(task.via.initial, 0.008, 0x8a8a8a));
     cursor = new THREE.Mesh(new THREE.SphereBufferGeometry(0.007, 16, 10),
                             new THREE.MeshBasicMaterial({ color: 0x111111 }));
-    Object.keys(taskParts).forEach(function (k) { taskFrame.add(taskParts[k]); });
-    taskFrame.add(cursor);
+    Object.keys(taskParts).forEach(function (k) { taskAxes.add(taskParts[k]); });
+    taskAxes.add(cursor);
   }
 
   // ---- labels of the linked objects and obstacles ----

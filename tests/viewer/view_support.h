@@ -101,13 +101,17 @@ inline nlohmann::json RecordFromResult(const nlohmann::json& result) {
               {"outcome", {{"status", "success"}, {"placement_error_m", 0.004}, {"tilt_deg", 1.5}, {"min_clearance_m", 0.031}}}};
 }
 
-// The execution record of that result that the fixture viewer.execute writes (made here when
-// the test runs on its own).
+// The execution record of that result (motif execute --record), made once by the first test
+// that needs it (written aside and renamed, so parallel tests never read half a file). The
+// path does not exist if motif execute could not make it.
 inline std::string StackObstacleRecord() {
   const std::string path = MOTIF_VIEWER_RECORD;
-  if (!fs::exists(path))
+  if (!fs::exists(path)) {
+    const std::string aside = path + "." + std::to_string(getpid());
     Motif("execute " + ShippedRequest("stack_obstacle") + " --result " + Quote(StackObstacleResult()) + " --record " +
-          Quote(path));
+          Quote(aside));
+    if (fs::exists(aside)) fs::rename(aside, path);
+  }
   return path;
 }
 

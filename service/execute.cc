@@ -407,6 +407,7 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
     int rows = 0, ntask = 0;
     while (rows < vias.rows() && ntask < static_cast<int>(c.tasks().size())) rows += c.tasks()[ntask++]->dim();
     if (rows != vias.rows()) throw InputError("execute: via-point rows do not match the imitated tasks");
+    const double duration = r.duration > 0 ? r.duration : r.primitive.duration;  // 0: the primitive's
     for (int k = 0; k < vias.cols(); ++k) {
       std::vector<std::pair<std::string, Eigen::VectorXd>> named;
       int o = 0;
@@ -415,10 +416,10 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
         named.emplace_back(c.tasks()[i]->name(), vias.col(k).segment(o, d));
         o += d;
       }
-      points.push_back(c.MakeViaPoint(r.duration * (k + 1) / vias.cols(), named));
+      points.push_back(c.MakeViaPoint(duration * (k + 1) / vias.cols(), named));
     }
     c.SetViaPoints(points);
-    RunPhase(c, "move", r.duration + o_.hold_time);
+    RunPhase(c, "move", duration + o_.hold_time);
   }
 
   // Release: under the world, constraint off.

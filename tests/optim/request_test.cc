@@ -115,6 +115,8 @@ TEST(Request, EffectiveDurationIsChecked) {
   p["duration"] = 1e-9;
   j["primitive"] = p;
   ExpectInvalid(Solve(j.dump()), "duration");
+  p["duration"] = 3.0;     // a valid primitive again (its own range is checked when it is read)
+  j["primitive"] = p;
   j["duration"] = 0.004;  // given: in range, but less than one step of dt = 0.01
   ExpectInvalid(Solve(j.dump()), "no rollout step");
 }

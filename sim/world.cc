@@ -1,6 +1,7 @@
 #include "sim/world.h"
 
 #include "model/collision.h"
+#include "model/dynamics.h"
 #include "model/error.h"
 #include "model/kinematics.h"
 
@@ -133,6 +134,13 @@ struct World::Impl {
   btAlignedObjectArray<btQuaternion> scratch_q;
   btAlignedObjectArray<btVector3> scratch_v;
 
+  // kTorque: the model's dynamics with Bullet's masses, and the scratch of one pass.
+  std::unique_ptr<Data> data;
+  std::unique_ptr<DynamicsData> dyn;
+  std::vector<Inertial> inertials;   // body → inertial as Bullet has it (virtual masses)
+  std::vector<double> effort;        // link → torque bound
+  Eigen::VectorXd q_scratch, qd_body, qdd_body, tau_body;
+
   int BodyOf(const btCollisionObject* o) const { return o->getUserIndex(); }
 };
 
@@ -145,9 +153,13 @@ World::World(const Model& model, const Scene& scene, const Eigen::Ref<const Eige
   if (!q.allFinite()) throw InputError("sim::World: configuration is not finite");
   if (!(options.time_step > 0 && std::isfinite(options.time_step)) || !options.gravity.allFinite() ||
       !(options.servo_gain > 0 && options.servo_gain <= 1) || options.solver_iterations < 1 ||
-      !(options.virtual_mass > 0) || !(options.virtual_inertia > 0) || !(options.collision_margin >= 0))
+      !(options.virtual_mass > 0) || !(options.virtual_inertia > 0) || !(options.collision_margin >= 0) ||
+      !(options.servo_frequency > 0 && options.servo_frequency * options.time_step <= 0.5) ||
+      !(options.servo_damping >= 0 && std::isfinite(options.servo_damping)) || !(options.torque_limit_band > 0) ||
+      !(options.limit_band > 0))
     throw InputError("sim::World: options: expected time_step > 0, finite gravity, servo_gain in (0, 1], "
-                     "solver_iterations >= 1, virtual mass and inertia > 0, margin >= 0");
+                     "solver_iterations >= 1, virtual mass and inertia > 0, margin >= 0, servo_frequency > 0 "
+                     "with servo_frequency * time_step <= 0.5, servo_damping >= 0, limit bands > 0");
   Impl& m = *impl_;
   m.world = std::make_unique<btMultiBodyDynamicsWorld>(&m.dispatcher, &m.broadphase, &m.solver, &m.config);
   m.world->setGravity(ToBt(options.gravity));
@@ -292,6 +304,7 @@ World::World(const Model& model, const Scene& scene, const Eigen::Ref<const Eige
 
   // Colliders, limits and servos.
   m.motors.resize(nl);
+  m.effort.assign(nl, 0.0);
   for (int link = 0; link < nl; ++link) {
     const int b = m.body_of_link[link];
     const Joint& j = model.body(b).joint;
@@ -321,11 +334,15 @@ World::World(const Model& model, const Scene& scene, const Eigen::Ref<const Eige
     }
     if (!j.moving()) continue;
     if (j.type != JointType::kContinuous && j.upper > j.lower) {
-      Impl::Limit lim{link, j.lower, j.upper, std::min(options.limit_band, 0.25 * (j.upper - j.lower)),
+      const double band =
+          options.actuation == WorldOptions::Actuation::kTorque ? options.torque_limit_band : options.limit_band;
+      Impl::Limit lim{link, j.lower, j.upper, std::min(band, 0.25 * (j.upper - j.lower)),
                       std::make_unique<btMultiBodyJointLimitConstraint>(m.robot.get(), link, j.lower, j.upper)};
       m.limits.push_back(std::move(lim));
     }
     const double effort = j.effort > 0 ? j.effort : 1e3;
+    m.effort[link] = effort;
+    if (options.actuation == WorldOptions::Actuation::kTorque) continue;
     auto motor = std::make_unique<btMultiBodyJointMotor>(m.robot.get(), link, 0.0, effort * options.time_step);
     motor->setPositionTarget(m.robot->getJointPos(link), options.servo_gain);
     motor->setVelocityTarget(0.0, 1.0);
@@ -334,6 +351,23 @@ World::World(const Model& model, const Scene& scene, const Eigen::Ref<const Eige
   }
   q_target_ = q;
   qdot_target_ = Eigen::VectorXd::Zero(model.nq());
+  // kTorque: the inertials Bullet has (virtual masses on massless bodies) for the dynamics.
+  m.inertials.resize(nb);
+  for (int b = 0; b < nb; ++b) {
+    Inertial in = model.body(b).inertial;
+    if (b > 0 && in.mass < kMinMass) {
+      in.mass = options.virtual_mass;
+      in.com.setZero();
+      in.inertia = options.virtual_inertia * Mat3::Identity();
+    }
+    m.inertials[b] = in;
+  }
+  m.data = std::make_unique<Data>(model);
+  m.dyn = std::make_unique<DynamicsData>(model);
+  m.q_scratch = Eigen::VectorXd::Zero(model.nq());
+  m.qd_body = Eigen::VectorXd::Zero(nb);
+  m.qdd_body = Eigen::VectorXd::Zero(nb);
+  m.tau_body = Eigen::VectorXd::Zero(nb);
 
   // ---- the objects.
   m.rigid.resize(object_bodies_.size());
@@ -351,7 +385,9 @@ World::World(const Model& model, const Scene& scene, const Eigen::Ref<const Eige
       m.shapes.push_back(std::make_unique<btSphereShape>(0.001));
       used = m.shapes.back().get();
     }
-    btRigidBody::btRigidBodyConstructionInfo info(mass, nullptr, used, ToBt(Vec3(mom.cwiseMax(1e-9))));
+    const bool fixed = options.static_table && m.roles[b] == Role::kTable;
+    btRigidBody::btRigidBodyConstructionInfo info(fixed ? 0.0 : mass, nullptr, used,
+                                                  fixed ? btVector3(0, 0, 0) : ToBt(Vec3(mom.cwiseMax(1e-9))));
     info.m_startWorldTransform = ToBt(data.X_WB[b] * m.X_BL[b]);
     info.m_friction = options.friction;
     info.m_restitution = options.restitution;
@@ -360,7 +396,10 @@ World::World(const Model& model, const Scene& scene, const Eigen::Ref<const Eige
     info.m_linearDamping = 0.0;
     info.m_angularDamping = 0.0;
     auto rb = std::make_unique<btRigidBody>(info);
-    rb->setActivationState(DISABLE_DEACTIVATION);
+    if (options.sleeping)
+      rb->setSleepingThresholds(options.sleep_linear, options.sleep_angular);
+    else
+      rb->setActivationState(DISABLE_DEACTIVATION);
     rb->setUserIndex(b);
     m.world->addRigidBody(rb.get());
     m.body_shape[b] = shape;
@@ -433,17 +472,66 @@ void World::Step(int n) {
   for (int i = 0; i < n; ++i) {
     for (auto& l : m.limits) {
       const double qj = m.robot->getJointPos(l.link);
-      const bool near = qj < l.lower + l.band || qj > l.upper - l.band;
+      const double ahead = qj + 2.0 * options_.time_step * m.robot->getJointVel(l.link);
+      const bool near = std::min(qj, ahead) < l.lower + l.band || std::max(qj, ahead) > l.upper - l.band;
       if (near && !l.active) m.world->addMultiBodyConstraint(l.constraint.get());
       if (!near && l.active) m.world->removeMultiBodyConstraint(l.constraint.get());
       l.active = near;
     }
+    if (options_.actuation == WorldOptions::Actuation::kTorque) ApplyTorques();
     m.world->stepSimulation(options_.time_step, 0, options_.time_step);
     ++steps_;
     time_ = static_cast<double>(steps_) * options_.time_step;
     UpdateContacts();
   }
   m.robot->forwardKinematics(m.scratch_q, m.scratch_v);
+}
+
+void World::ApplyTorques() {
+  Impl& m = *impl_;
+  const Model& model = *model_;
+  const int nl = static_cast<int>(m.body_of_link.size());
+  // Measured state: coordinates (masters) for the geometry, every joint's own value and rate.
+  m.qd_body.setZero();
+  for (int link = 0; link < nl; ++link) {
+    const int b = m.body_of_link[link];
+    const Joint& j = model.body(b).joint;
+    if (!j.moving()) continue;
+    m.qd_body[b] = m.robot->getJointVel(link);
+    if (j.q_index >= 0 && j.mimic_of.empty()) m.q_scratch[j.q_index] = m.robot->getJointPos(link);
+  }
+  ForwardKinematics(model, *m.data, m.q_scratch);
+  const double w = options_.servo_frequency, z = options_.servo_damping;
+  m.qdd_body.setZero();
+  for (int link = 0; link < nl; ++link) {
+    const int b = m.body_of_link[link];
+    const Joint& j = model.body(b).joint;
+    if (!j.moving() || j.q_index < 0) continue;
+    double qt = j.multiplier * q_target_[j.q_index] + j.offset;
+    if (j.type != JointType::kContinuous && j.upper - j.lower > 8.0 * options_.torque_limit_band)
+      qt = std::clamp(qt, j.lower + 2.0 * options_.torque_limit_band, j.upper - 2.0 * options_.torque_limit_band);
+    const double vt = j.multiplier * qdot_target_[j.q_index];
+    m.qdd_body[b] = w * w * (qt - m.robot->getJointPos(link)) + 2.0 * z * w * (vt - m.qd_body[b]);
+  }
+  InverseDynamicsBodies(model, *m.data, &m.inertials, m.qd_body, m.qdd_body, options_.gravity, *m.dyn, m.tau_body);
+  m.robot->clearForcesAndTorques();
+  for (int link = 0; link < nl; ++link) {
+    const int b = m.body_of_link[link];
+    if (!model.body(b).joint.moving()) continue;
+    const double tau = std::clamp(m.tau_body[b], -m.effort[link], m.effort[link]);
+    m.tau_body[b] = tau;
+    m.robot->addJointTorque(link, tau);
+  }
+}
+
+Eigen::VectorXd World::JointTorques() const {
+  const Impl& m = *impl_;
+  Eigen::VectorXd t = Eigen::VectorXd::Zero(model_->nq());
+  for (size_t link = 0; link < m.body_of_link.size(); ++link) {
+    const Joint& j = model_->body(m.body_of_link[link]).joint;
+    if (j.moving() && j.q_index >= 0 && j.mimic_of.empty()) t[j.q_index] = m.tau_body[m.body_of_link[link]];
+  }
+  return t;
 }
 
 Eigen::VectorXd World::JointPositions() const {
@@ -499,6 +587,7 @@ void World::MoveObject(int body, const Iso3& X_WO) {
   rb.setLinearVelocity(btVector3(0, 0, 0));
   rb.setAngularVelocity(btVector3(0, 0, 0));
   m.world->updateSingleAabb(&rb);
+  rb.activate(true);
 }
 
 void World::Grasp(int object, int hand) {
@@ -517,6 +606,7 @@ void World::Grasp(int object, int hand) {
   auto c = std::make_unique<btMultiBodyFixedConstraint>(m.robot.get(), link, rb, X_AB.getOrigin(), btVector3(0, 0, 0),
                                                         X_AB.getBasis(), btMatrix3x3::getIdentity());
   c->setMaxAppliedImpulse(1e3);
+  rb->activate(true);
   m.world->addMultiBodyConstraint(c.get());
   m.grasps[object] = std::move(c);
   m.grasp_hand[object] = hand;
@@ -527,6 +617,7 @@ void World::Release(int object) {
   auto it = m.grasps.find(object);
   if (it == m.grasps.end()) return;
   m.world->removeMultiBodyConstraint(it->second.get());
+  m.rigid[m.object_index[object]]->activate(true);
   m.grasps.erase(it);
   m.grasp_hand.erase(object);
 }

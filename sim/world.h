@@ -18,11 +18,23 @@
 ///   of their link's collider and drops them for links without one); links without shapes get
 ///   a 1 mm sphere that collides with nothing.
 /// - Every joint with limits has a btMultiBodyJointLimitConstraint (active near the limits,
-///   WorldOptions::limit_band); every moving joint a
-///   position servo (btMultiBodyJointMotor) whose impulse per step is bounded by the URDF
-///   effort × time step. Mimic joints get their own servo to multiplier·q_master + offset.
+///   WorldOptions::limit_band). Every moving joint is servoed to its target (SetTargets; mimic
+///   joints to multiplier·q_master + offset), by one of two actuations (WorldOptions::actuation):
+///   - kTorque (default): explicit joint torques, no constraint rows. Each physics step, from the
+///     measured joint state (q_b, q̇_b of every joint b) and the targets (q*_b, q̇*_b):
+///       q̈*_b = ω² (q*_b − q_b) + 2ζω (q̇*_b − q̇_b)        (ω = servo_frequency, ζ = servo_damping)
+///       τ = InverseDynamics(q, q̇, q̈*)  (model/dynamics.h: M(q) q̈* + C q̇ + G(q), with the
+///           objects the Model's body schema hangs below the hands as their load, and the same
+///           virtual masses as Bullet's links),
+///       τ_b clamped to ±effort_b (URDF; 1000 when the URDF gives none), applied with
+///       btMultiBody::addJointTorque.
+///     Unsaturated and with a matching model, every joint then follows a critically damped
+///     second-order response of natural frequency ω to its target.
+///   - kServo: a btMultiBodyJointMotor per joint (one constraint row each, one articulated-body
+///     pass per row per step: the costlier peer of kTorque), velocity command
+///     v* = q̇* + servo_gain·(q* − q)/time_step, impulse per step bounded by effort × time step.
 /// - Every scene object is a btRigidBody (mass from the scene, inertia of its first shape),
-///   standing where the configuration puts it, all dynamic. A static floor plane lies at z = 0.
+///   standing where the configuration puts it, dynamic but for the table (static_table). A static floor plane lies at z = 0.
 /// - Shapes: box, sphere, cylinder, capsule as Bullet primitives, STL meshes as the convex hull
 ///   of their vertices (other mesh formats are left out and listed by skipped_shapes()). The
 ///   collision margin is 1 mm (Bullet's default of 4 cm would round the 1 cm fingers).
@@ -65,13 +77,31 @@ struct WorldOptions {
   double virtual_mass = 0.01;                ///< kg, for bodies without mass
   double virtual_inertia = 1e-5;             ///< kg m², isotropic, for bodies without mass
   double collision_margin = 0.001;           ///< m
-  /// Servo: velocity command v* = v_cmd + servo_gain·(q_cmd − q)/time_step, bounded by the effort.
+  /// Joint actuation (header): explicit computed torques or Bullet's joint motors.
+  enum class Actuation { kTorque, kServo };
+  Actuation actuation = Actuation::kTorque;
+  double servo_frequency = 40.0;             ///< rad/s: ω of kTorque (ω·time_step ≪ 1)
+  double servo_damping = 1.0;                ///< ζ of kTorque
+  /// kServo: velocity command v* = v_cmd + servo_gain·(q_cmd − q)/time_step, bounded by the effort.
   double servo_gain = 0.1;
   int solver_iterations = 20;
   /// A joint's limit constraint takes part while the joint is closer than this to a limit
   /// (rad or m; at most a quarter of its range): far from its limits a joint cannot reach
   /// them within one step, and each constraint row costs an articulated-body pass.
   double limit_band = 0.05;
+  /// kTorque: the band instead of limit_band, on the joint value or its value two steps ahead
+  /// at the current rate; the torque servo's targets are kept 2 × torque_limit_band inside the
+  /// limits, so a joint held at a limit (a closed gripper) does not keep its limit rows.
+  double torque_limit_band = 1e-4;
+  /// Objects at rest sleep (Bullet's deactivation: slower than sleep_linear m/s and
+  /// sleep_angular rad/s for 2 s): a sleeping island of objects on the table costs no contact
+  /// solving. Contact with anything awake, Grasp, Release and MoveObject wake them.
+  bool sleeping = true;
+  /// Bodies with the scene role "table" are static (fixed to the floor): the paper's table does
+  /// not move, and a dynamic one would tie every object on it into one island with the robot
+  /// (Bullet unites islands by overlapping bounding boxes) that could never sleep.
+  bool static_table = true;
+  double sleep_linear = 0.01, sleep_angular = 0.05;
   double contact_distance = 0.001;           ///< m: closer is "in contact"
   double end_delay = 0.010;                  ///< s without contact before a contact ends
   bool floor = true;
@@ -113,7 +143,9 @@ class World {
   void SetTarget(int coordinate, double q, double qdot = 0.0);
   const Eigen::VectorXd& target_positions() const { return q_target_; }
 
-  /// Advances the world by n fixed steps and updates contacts and events.
+  /// Advances the world by n fixed steps and updates contacts and events. Under kTorque the
+  /// Model's body schema must match the grasps at every step (Attach with Grasp, Detach with
+  /// Release): it says which objects load which joints.
   void Step(int n = 1);
 
   // ---- state out
@@ -155,6 +187,9 @@ class World {
   /// Bullet's GJK/EPA closest-point query (negative: penetration depth). +inf if either has
   /// no shapes.
   double Distance(int body_a, int body_b) const;
+  /// Joint torques (N m or N) of the last step under kTorque, per coordinate (masters only;
+  /// zero before the first step and under kServo).
+  Eigen::VectorXd JointTorques() const;
   /// Shapes left out (non-STL meshes), one line each.
   const std::vector<std::string>& skipped_shapes() const { return skipped_; }
   /// Name of a body index (-1: "floor").
@@ -172,6 +207,7 @@ class World {
   std::vector<ContactEvent> events_;
   std::vector<std::string> skipped_;
   void UpdateContacts();
+  void ApplyTorques();
 };
 
 }  // namespace motif::sim

@@ -3,6 +3,7 @@
 #include "sim/world.h"
 
 #include "model/body_schema.h"
+#include "model/dynamics.h"
 #include "model/error.h"
 #include "model/kinematics.h"
 #include "model/scene.h"
@@ -81,9 +82,14 @@ TEST(World, CarriedObjectPoseMatchesBodySchema) {
   }
 }
 
-TEST(World, HoldsTheStartPoseUnderGravity) {
+// Both actuations (sim/world.h): the explicit computed torques and Bullet's joint motors.
+class HoldsTheStartPose : public testing::TestWithParam<WorldOptions::Actuation> {};
+
+TEST_P(HoldsTheStartPose, UnderGravity) {
   Humanoid h = Load();
-  World world(h.model, h.scene, h.q0);
+  WorldOptions options;
+  options.actuation = GetParam();
+  World world(h.model, h.scene, h.q0, options);
   Data d0(h.model), d1(h.model);
   ForwardKinematics(h.model, d0, h.q0);
   world.Step(2000);  // 2 s
@@ -101,10 +107,51 @@ TEST(World, HoldsTheStartPoseUnderGravity) {
   }
   EXPECT_NEAR(world.time(), 2.0, 1e-9);
 }
+INSTANTIATE_TEST_SUITE_P(World, HoldsTheStartPose,
+                         testing::Values(WorldOptions::Actuation::kTorque, WorldOptions::Actuation::kServo),
+                         [](const auto& param_info) {
+                           return param_info.param == WorldOptions::Actuation::kTorque ? "torque" : "servo";
+                         });
+
+// The torque servo carries a grasped cup as load of the hand (the body schema says so): the
+// arm holds still, and the shoulder's torque grows by the cup's gravity torque.
+TEST(World, TorqueServoCarriesTheLoadOfTheBodySchema) {
+  Humanoid h = Load();
+  const int cup = h.model.BodyIndex("cup_red"), hand = h.model.BodyIndex("left_grasp");
+  const int shoulder = h.model.CoordinateIndex("left_shoulder_pitch");
+  Eigen::VectorXd q = h.q0;
+  q[shoulder] -= 0.1;  // lift the hand with the cup a little off the table
+  World world(h.model, h.scene, h.q0);
+  for (int b : {h.model.BodyIndex("left_hand"), h.model.BodyIndex("left_finger_a"), h.model.BodyIndex("left_finger_b")})
+    world.IgnoreContacts(b, cup);
+  Data data(h.model);
+  ForwardKinematics(h.model, data, world.JointPositions());
+  Attach(h.model, data, cup, hand);
+  world.Grasp(cup, hand);
+  world.SetTargets(q);
+  world.Step(500);
+  const Eigen::VectorXd q_a = world.JointPositions();
+  world.Step(1000);
+  const Eigen::VectorXd q_b = world.JointPositions();
+  Data d0(h.model), d1(h.model);
+  ForwardKinematics(h.model, d0, q_a);
+  ForwardKinematics(h.model, d1, q_b);
+  EXPECT_LT((d1.X_WB[hand].translation() - d0.X_WB[hand].translation()).norm(), 1e-3) << "hand drift over 1 s (m)";
+  EXPECT_LT(std::abs(q_b[shoulder] - q[shoulder]), 2e-3) << "shoulder vs its target (rad)";
+  // Gravity torque of the cup at the shoulder: the model with and without it (same pose).
+  const double measured = world.JointTorques()[shoulder];  // of the last step, at q_b
+  const Eigen::VectorXd with = GravityTorques(h.model, d1, world.options().gravity);
+  Detach(h.model, d1, cup);
+  ForwardKinematics(h.model, d1, q_b);
+  const Eigen::VectorXd without = GravityTorques(h.model, d1, world.options().gravity);
+  const double load = with[shoulder] - without[shoulder];
+  EXPECT_GT(std::abs(load), 0.05) << "the cup's torque at the shoulder (N m)";
+  EXPECT_NEAR(measured, with[shoulder], 0.1 * std::abs(load)) << "torque applied at the shoulder (N m)";
+}
 
 // A 0.2 rad step of the left elbow settles (within 2 % of the step, 4 mrad) in less than
-// 0.3 s with the default servo gain (time constant ≈ time_step / servo_gain = 10 ms, bounded
-// by the 40 N m effort); the documented figure in sim/world.h.
+// 0.3 s with the default torque servo (critically damped at ω = 40 rad/s: within 2 % after
+// ω t ≈ 5.8, 0.15 s; bounded by the 40 N m effort); the documented figure in sim/world.h.
 TEST(World, ElbowStepResponseSettles) {
   Humanoid h = Load();
   World world(h.model, h.scene, h.q0);
@@ -133,6 +180,10 @@ TEST(World, GraspedCupFollowsTheHandAndStandsWhenReleased) {
   for (int b : {h.model.BodyIndex("left_hand"), h.model.BodyIndex("left_finger_a"), h.model.BodyIndex("left_finger_b")})
     world.IgnoreContacts(b, cup);
   // Lift the cup 5 cm by the hand alone: the cup's pose in the hand is kept to 1 mm.
+  // Body schema and physics together (the torque servo takes the cup's load from the schema).
+  Data data(h.model);
+  ForwardKinematics(h.model, data, world.JointPositions());
+  Attach(h.model, data, cup, hand);
   world.Grasp(cup, hand);
   const Iso3 X_HC = world.BodyPose(hand).inverse() * world.BodyPose(cup);
   const int shoulder = h.model.CoordinateIndex("left_shoulder_pitch");
@@ -156,6 +207,8 @@ TEST(World, GraspedCupFollowsTheHandAndStandsWhenReleased) {
     world.Step();
   }
   world.Step(200);
+  ForwardKinematics(h.model, data, world.JointPositions());
+  Detach(h.model, data, cup);
   world.Release(cup);
   EXPECT_FALSE(world.IsGrasped(cup));
   world.Step(1000);

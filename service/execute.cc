@@ -9,6 +9,7 @@
 #include "solver/secondary_cost.h"
 
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -20,6 +21,13 @@ namespace {
 using nlohmann::json;
 
 constexpr double kRadToDeg = 180.0 / M_PI;
+
+// CPU time of the calling thread (s): the real-time factor without the other processes' load.
+double ThreadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 json Finite(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
@@ -260,6 +268,7 @@ void Runner::Hold(const std::string& name, double duration) {
 json Runner::Run(const Eigen::MatrixXd& vias) {
   const MovementRequest& r = s_.request;
   const auto wall_start = std::chrono::steady_clock::now();
+  const double cpu_start = ThreadCpuSeconds();
   substeps_ = static_cast<int>(std::lround(o_.control_dt / o_.world.time_step));
   if (substeps_ < 1 || std::abs(substeps_ * o_.world.time_step - o_.control_dt) > 1e-12 || o_.control_dt > 0.01 + 1e-12)
     throw InputError("execute: control_dt must be a multiple of the physics step and at most 0.01 s (100 Hz), got " +
@@ -457,6 +466,7 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
   }
   Hold("settle", o_.settle_time);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  const double cpu = ThreadCpuSeconds() - cpu_start;
 
   // ---- outcome, measured in physics.
   Eigen::VectorXd x;
@@ -530,6 +540,8 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
                {"sim_time_s", sim_time},
                {"wall_time_s", wall},
                {"real_time_factor", wall > 0 ? sim_time / wall : 0.0},
+               {"cpu_time_s", cpu},
+               {"cpu_real_time_factor", cpu > 0 ? sim_time / cpu : 0.0},
                {"control_rate_hz", 1.0 / o_.control_dt},
                {"physics_rate_hz", 1.0 / o_.world.time_step},
                {"phases", phases},

@@ -43,6 +43,8 @@
 ///               held by the execution rather than the controller excluded),
 ///   "reach_error_m": grasp-frame position error at the end of the reach,
 ///   "sim_time_s", "wall_time_s", "real_time_factor" (sim / wall, execution only),
+///   "cpu_time_s", "cpu_real_time_factor" (the executing thread's CPU time, and sim / CPU: the
+///               figure without the waiting for a loaded machine's cores),
 ///   "control_rate_hz", "physics_rate_hz", "phases": [{"name", "start", "end"}],
 ///   "thresholds": {"placement_m", "tilt_deg"}.
 /// Success: placement ≤ 1 cm, tilt ≤ 5°, no unplanned contact, reach error ≤ 1 cm.

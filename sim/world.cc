@@ -65,6 +65,8 @@ btQuaternion QuatOf(const Mat3& R) {
 }
 
 constexpr double kMinMass = 1e-6;
+// Broadphase group of the robot's link colliders (Bullet's custom groups start at 64).
+constexpr int kRobotGroup = 64;
 
 // The Bullet body frame of a model body: at the centre of mass, along the principal axes of
 // the inertia (identity when it is diagonal already). Returns X_BL and the principal moments.
@@ -99,7 +101,15 @@ const char* RoleName(Role role) {
 }
 
 struct World::Impl {
-  btDefaultCollisionConfiguration config;
+  // Bullet's pools (4096 manifolds and algorithms each, cleared at construction) are far
+  // larger than a scene needs; beyond a pool Bullet allocates from the heap.
+  static btDefaultCollisionConstructionInfo PoolSizes() {
+    btDefaultCollisionConstructionInfo info;
+    info.m_defaultMaxPersistentManifoldPoolSize = 256;
+    info.m_defaultMaxCollisionAlgorithmPoolSize = 256;
+    return info;
+  }
+  btDefaultCollisionConfiguration config{PoolSizes()};
   btCollisionDispatcher dispatcher{&config};
   btDbvtBroadphase broadphase;
   btMultiBodyConstraintSolver solver;
@@ -325,7 +335,7 @@ World::World(const Model& model, const Scene& scene, const Eigen::Ref<const Eige
       col->setRestitution(options.restitution);
       col->setUserIndex(b);
       if (shape)
-        m.world->addCollisionObject(col.get(), btBroadphaseProxy::DefaultFilter, btBroadphaseProxy::AllFilter);
+        m.world->addCollisionObject(col.get(), kRobotGroup, btBroadphaseProxy::AllFilter);
       else
         m.world->addCollisionObject(col.get(), 0, 0);
       m.robot->getLink(link).m_collider = col.get();
@@ -412,7 +422,10 @@ World::World(const Model& model, const Scene& scene, const Eigen::Ref<const Eige
     info.m_restitution = options.restitution;
     m.floor = std::make_unique<btRigidBody>(info);
     m.floor->setUserIndex(-1);
-    m.world->addRigidBody(m.floor.get());
+    // The robot never meets the floor (it stands on its planar base): without the robot in the
+    // floor's mask, the infinite plane's bounding box adds no pair with every robot link.
+    m.world->addRigidBody(m.floor.get(), btBroadphaseProxy::StaticFilter,
+                          btBroadphaseProxy::AllFilter & ~(btBroadphaseProxy::StaticFilter | kRobotGroup));
   }
 
   // Objects the model already carries are held in physics too.

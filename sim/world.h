@@ -41,7 +41,8 @@
 /// - Contact: friction 0.8, restitution 0 for every body unless WorldOptions says otherwise;
 ///   rolling and spinning friction 0.01 on the objects. Gravity (0, 0, −9.81) m/s². Fixed
 ///   step 1 ms (Step() advances exactly one time_step); 20 solver iterations. The robot does not collide with itself (the controller keeps its links
-///   apart kinematically); it collides with every object and the floor.
+///   apart kinematically) nor with the floor (it stands on its planar base, and its arms do
+///   not reach down there); it collides with every object.
 ///
 /// Grasp(object, hand) adds a fixed constraint between the hand's link and the object at their
 /// current relative pose; Release removes it. Callers keep the Model's body schema in step

@@ -81,8 +81,8 @@ void PrintSummary(const nlohmann::json& o) {
               o["unplanned_contacts"].size());
   std::printf("tracking   %.4f rad max   joint-limit margin %.4f\n", num("max_tracking_error_rad"),
               num("joint_limit_margin"));
-  std::printf("time       %.2f s simulated in %.2f s (%.1fx real time)\n", num("sim_time_s"), num("wall_time_s"),
-              num("real_time_factor"));
+  std::printf("time       %.2f s simulated in %.2f s (%.1fx real time; %.2f s CPU, %.1fx)\n", num("sim_time_s"),
+              num("wall_time_s"), num("real_time_factor"), num("cpu_time_s"), num("cpu_real_time_factor"));
 }
 
 int RunExecute(const ExecuteCliOptions& o) {

@@ -96,7 +96,7 @@ TEST(Execute, TwoRunsGiveIdenticalOutcomes) {
   const MovementRequest request = LoadRequest(RequestPath("stack_left"));
   const Eigen::MatrixXd vias = MeanViaPoints(*BuildSession(request));
   nlohmann::json a = ExecuteRequest(request, vias), b = ExecuteRequest(request, vias);
-  for (const char* k : {"wall_time_s", "real_time_factor"}) {
+  for (const char* k : {"wall_time_s", "real_time_factor", "cpu_time_s", "cpu_real_time_factor"}) {
     a.erase(k);
     b.erase(k);
   }

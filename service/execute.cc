@@ -125,7 +125,9 @@ class Runner {
   std::vector<Phase> phases_;
   std::map<int, Iso3> reference_pose_;       // object → pose it should keep (knocked-over check)
   std::vector<bool> perturbed_;
-  Eigen::VectorXd q_meas_, q_cmd_;
+  Eigen::VectorXd q_meas_, qdot_meas_, q_cmd_;
+  long controller_steps_ = 0, clamped_steps_ = 0;  // closed-loop steps, those with a clamped joint
+  double max_violation_ = 0.0;                     // largest measured overshoot of a limit
   bool have_cmd_ = false;
   double max_tracking_ = 0.0;
   double min_clearance_ = std::numeric_limits<double>::infinity();
@@ -223,12 +225,18 @@ void Runner::ApplyPerturbations() {
 void Runner::ControlStep(Controller& c, const std::string& phase) {
   ApplyPerturbations();
   q_meas_ = world_->JointPositions();
+  qdot_meas_ = world_->JointVelocities();
   if (have_cmd_)
     for (int i = 0; i < model_.nq(); ++i)
       if (tracked_[i]) max_tracking_ = std::max(max_tracking_, std::abs(q_cmd_[i] - q_meas_[i]));
-  ClampToLimits(model_, q_meas_);
   UpdateObjectsFromWorld();
-  q_cmd_ = c.Step(q_meas_, o_.control_dt);
+  // The controller steps from the measured joint state (it clamps a joint that overshot a
+  // limit slightly and reports it).
+  const StepReport& report = c.Step(q_meas_, qdot_meas_, o_.control_dt);
+  ++controller_steps_;
+  if (report.clamped_joints > 0) ++clamped_steps_;
+  max_violation_ = std::max(max_violation_, report.max_violation);
+  q_cmd_ = c.q();
   Eigen::VectorXd qdot = c.qdot();
   for (int g : grippers_) {
     q_cmd_[g] = model_.coordinate(g).upper;
@@ -257,7 +265,6 @@ void Runner::Hold(const std::string& name, double duration) {
     world_->SetTargets(q_cmd_);
     world_->Step(substeps_);
     q_meas_ = world_->JointPositions();
-    ClampToLimits(model_, q_meas_);
     UpdateObjectsFromWorld();
     Observe(name, q_cmd_);
   }
@@ -331,7 +338,7 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
       tasks.push_back(std::make_shared<EulerTask>(hn + "_orientation", BodyRef::Of(carrier), BodyRef::World()));
     }
     c.SetTasks(tasks);
-    c.Reset(q_meas_);
+    c.Reset(q_meas_, world_->JointVelocities());
     // Three via-points per hand: lift (straight up from where the hand hangs to above the grasp
     // height, so it does not sweep under the table top), pre-grasp (back along the approach axis
     // and a little up) and the grasp frame, all in the world, re-read from the objects.
@@ -411,7 +418,7 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
       collision = std::make_shared<CollisionCost>(*s_.collision, r.margin, 1.0, s_.clearance_pairs);
       c.AddSecondaryCost(collision);
     }
-    c.Reset(q_meas_);
+    c.Reset(q_meas_, world_->JointVelocities());
     std::vector<ViaPoint> points;
     int rows = 0, ntask = 0;
     while (rows < vias.rows() && ntask < static_cast<int>(c.tasks().size())) rows += c.tasks()[ntask++]->dim();
@@ -460,7 +467,7 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
       named.emplace_back(hn + "_orientation", EulerTask::FromRotation(X.linear()));
     }
     c.SetTasks(tasks);
-    c.Reset(q_meas_);
+    c.Reset(q_meas_, world_->JointVelocities());
     c.SetViaPoints({c.MakeViaPoint(0.8 * o_.retract_duration, named)});
     RunPhase(c, "retract", o_.retract_duration);
   }
@@ -534,6 +541,9 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
                {"min_clearance_m", Finite(min_clearance_)},
                {"unplanned_contacts", unplanned},
                {"max_tracking_error_rad", max_tracking_},
+               {"controller", {{"steps", controller_steps_},
+                               {"clamped_steps", clamped_steps_},
+                               {"max_limit_violation", max_violation_}}},
                {"joint_limit_margin", Finite(min_margin_)},
                {"reach_error_m", reach_error},
                {"final_l1_in_l2", std::vector<double>(x.data(), x.data() + x.size())},

@@ -17,8 +17,11 @@
 ///   7. settle (settle_time) with the servos holding, then the outcome is measured.
 /// The controller (attractor + IK, joint-limit avoidance in the null space; collision
 /// avoidance in the null space with the request's obstacle pairs and margin) steps every
-/// control_dt (default 10 ms, 100 Hz) from the measured joint state; the physics steps at
-/// 1 kHz in between. Every control step the poses of the objects not held by the robot are
+/// control_dt (default 10 ms, 100 Hz) from the joint state measured in Bullet
+/// (Controller::Step(q, q̇, dt), solver/controller.h: a joint that overshot a limit slightly is
+/// clamped and counted); its command (q, q̇) is the servo target (sim/world.h) while the
+/// physics steps at 1 kHz in between. Each phase's controller starts (Reset) from the measured
+/// q and q̇. Every control step the poses of the objects not held by the robot are
 /// read back into the model, so tasks on L1/L2 follow an object that moves.
 ///
 /// Contacts between the palm and fingers of a hand and the object that hand grasps are off in
@@ -37,6 +40,8 @@
 ///   "unplanned_contacts": [{"t", "what": "contact" | "knocked_over", "a", "b"}]: robot or
 ///               carried object touching an obstacle; an object other than L1 and the carried
 ///               ones moved by more than knocked_distance or tilted by more than knocked_tilt_deg,
+///   "controller": {"steps", "clamped_steps" (steps whose measured state had a joint outside its
+///               limits, clamped by the controller), "max_limit_violation" (rad or m)},
 ///   "max_tracking_error_rad": largest |commanded − measured| joint value one control step
 ///               after the command (rad or m; grippers excluded),
 ///   "joint_limit_margin": smallest distance of a measured joint to its limit (rad or m; joints

@@ -438,6 +438,38 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
     RunPhase(c, "move", duration + o_.hold_time);
   }
 
+  // Put L2 down (the paper's bimanual experiment: L2 is got with the right hand and put on the
+  // table): an L2 that a hand still holds goes back upright to where it was picked up (its
+  // pose at the start, or where an experimenter moved it), first above it, then onto it, with
+  // L1 kept where it is relative to L2; then both are released.
+  int l2_carrier = -1;
+  for (const auto& [object, carrier] : grasps_)
+    if (object == l2_) l2_carrier = carrier;
+  if (l2_ > 0 && l2_carrier > 0) {
+    Controller c(model_, ExecutionControllerOptions());
+    c.AddSecondaryCost(LimitCostWithout(model_, grippers_));
+    if (o_.null_space_collision && !s_.clearance_pairs.empty())
+      c.AddSecondaryCost(std::make_shared<CollisionCost>(*s_.collision, r.margin, 1.0, s_.clearance_pairs));
+    const std::string hn = model_.body(l2_carrier).name;
+    std::vector<std::shared_ptr<const Task>> tasks{
+        std::make_shared<PositionTask>(hn + "_position", BodyRef::Of(l2_carrier), BodyRef::World(), BodyRef::World()),
+        std::make_shared<EulerTask>(hn + "_orientation", BodyRef::Of(l2_carrier), BodyRef::World())};
+    if (l1_ > 0 && l1_ != l2_) {  // L1 stays on L2 (unspecified targets keep their current value)
+      tasks.push_back(std::make_shared<PositionTask>("l1_in_l2", BodyRef::Of(l1_), BodyRef::Of(l2_), BodyRef::Of(l2_)));
+      tasks.push_back(std::make_shared<EulerTask>("l1_in_l2_orientation", BodyRef::Of(l1_), BodyRef::Of(l2_)));
+    }
+    c.SetTasks(tasks);
+    c.Reset(q_meas_, world_->JointVelocities());
+    const Iso3 X_2H = world_->BodyPose(l2_).inverse() * world_->BodyPose(l2_carrier);
+    const Iso3 X_WH = reference_pose_[l2_] * X_2H;  // the hand where L2 stands at its place
+    const Vec3 euler = EulerTask::FromRotation(X_WH.linear());
+    const Vec3 down = X_WH.translation() + o_.place_height * Vec3::UnitZ();
+    const Vec3 above = X_WH.translation() + o_.place_lift * Vec3::UnitZ();
+    c.SetViaPoints({c.MakeViaPoint(0.5 * o_.place_duration, {{hn + "_position", above}, {hn + "_orientation", euler}}),
+                    c.MakeViaPoint(0.85 * o_.place_duration, {{hn + "_position", down}, {hn + "_orientation", euler}})});
+    RunPhase(c, "place", o_.place_duration);
+  }
+
   // Release: under the world, constraint off.
   ClampToLimits(model_, q_meas_);
   for (const auto& [b, p] : attach_) {

@@ -12,7 +12,10 @@
 ///      instant (sim/world.h), at the measured relative pose;
 ///   4. the optimised movement: the request's tasks (L1 in L2, its axis or upright, gaze) with
 ///      the given via-points, for the request's duration plus hold_time;
-///   5. release: Detach under the world and remove the constraint;
+///   4b. place (when a hand holds L2, as in the paper's bimanual experiment): L2 goes back
+///      upright to where it was picked up (place_lift above it at 0.5 × place_duration, then
+///      place_height above it at 0.85 ×), L1 kept where it is relative to L2;
+///   5. release: Detach under the world and remove the constraint (every grasped object);
 ///   6. retract: every hand retract_distance back along its approach axis and retract_lift up;
 ///   7. settle (settle_time) with the servos holding, then the outcome is measured.
 /// The controller (attractor + IK, joint-limit avoidance in the null space; collision
@@ -92,6 +95,9 @@ struct ExecuteOptions {
   double pregrasp_distance = 0.12;   ///< m back along the approach axis: second via-point
   double pregrasp_lift = 0.03;       ///< m up at the pre-grasp
   double hold_time = 0.5;            ///< after the movement's duration, before release
+  /// Putting down an L2 held by a hand (step 4b): phase length, height above its place of the
+  /// first via-point, height above its place of the last one (s, m, m).
+  double place_duration = 2.0, place_lift = 0.05, place_height = 0.002;
   double retract_distance = 0.10, retract_lift = 0.05, retract_duration = 1.0;
   double settle_time = 1.0;
   double placement_tolerance = 0.01; ///< m

@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -38,8 +40,10 @@ bool TouchedObstacle(const nlohmann::json& outcome) {
 }
 
 // Every shipped request but bimanual_stack, optimised and executed: placed within 1 cm and 5°,
-// nothing touched or knocked over. (bimanual_stack holds L2 in the right hand to the end and
-// its movement ends with both cups in the air off the table edge: see the report of issue 13.)
+// nothing touched or knocked over. (bimanual_stack's plan is not physically feasible: its own
+// re-check says "clearance not held" (L2, in the right hand, 8.6 cm inside the table top), and it
+// carries L1 through the right hand, which the plan's pairs leave out; in physics L1 stays
+// about 8 cm from its goal. Its place phase is tested below; see the report of issue 13.)
 class ShippedExecution : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(ShippedExecution, SucceedsInPhysics) {
@@ -63,6 +67,36 @@ TEST_P(ShippedExecution, SucceedsInPhysics) {
 }
 INSTANTIATE_TEST_SUITE_P(Requests, ShippedExecution, ::testing::Values("stack_left", "stack_obstacle", "rotate_box"),
                          [](const auto& param_info) { return param_info.param; });
+
+// The bimanual sequence puts L2, held in the right hand, back upright where it was picked up
+// before both cups are released (the paper's bimanual experiment).
+TEST(Execute, BimanualPutsL2DownBeforeTheRelease) {
+  const MovementRequest request = LoadRequest(RequestPath("bimanual_stack"));
+  nlohmann::json record;
+  const nlohmann::json outcome = ExecuteRequest(request, MeanViaPoints(*BuildSession(request)), {}, &record);
+  std::vector<std::string> phases;
+  for (const auto& p : outcome["phases"]) phases.push_back(p["name"]);
+  EXPECT_EQ(phases, (std::vector<std::string>{"reach", "move", "place", "retract", "settle"}));
+  const auto& start = record["frames"][0]["objects"];
+  const auto& objects = record["objects"];
+  const int blue = static_cast<int>(std::find(objects.begin(), objects.end(), "cup_blue") - objects.begin());
+  ASSERT_LT(blue, static_cast<int>(objects.size()));
+  const auto& x0 = start[blue];
+  const auto& x1 = outcome["final_object_poses"]["cup_blue"]["xyz"];
+  const auto& q1 = outcome["final_object_poses"]["cup_blue"]["quat"];
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(x1[i].get<double>(), x0[i].get<double>(), 0.01) << "cup_blue axis " << i;
+  // Upright: the z axis of the quaternion (w, x, y, z) stays vertical within 5°.
+  const double x = q1[1], y = q1[2];
+  const double zz = 1.0 - 2.0 * (x * x + y * y);
+  EXPECT_GT(zz, std::cos(5.0 * M_PI / 180.0));
+  // The place phase ends with both cups still held; the release follows it.
+  double place_end = 0.0, release = -1.0;
+  for (const auto& p : outcome["phases"])
+    if (p["name"] == "place") place_end = p["end"];
+  for (const auto& e : record["events"])
+    if (e["type"] == "release" && e["object"] == "cup_blue") release = e["t"];
+  EXPECT_NEAR(release, place_end, 1e-9);
+}
 
 TEST(Execute, WithoutOptimisationTheCupTouchesTheObstacle) {
   const MovementRequest request = LoadRequest(RequestPath("stack_obstacle"));

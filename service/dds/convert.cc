@@ -213,7 +213,7 @@ std::string DefaultPrimitiveDirectory() { return std::string(MOTIF_SERVICE_DIR) 
 
 void Catalogue::AddRobot(const std::string& name, const std::string& urdf) {
   robots[name] = urdf;
-  models[name] = std::make_shared<const Model>(movement::LoadRobot(urdf)->model);
+  models[name] = SharedRobot(urdf);
 }
 
 void Catalogue::AddPrimitives(const std::string& dir) {
@@ -282,6 +282,7 @@ void RequestToIdl(const MovementRequest& r, const RequestHeader& h, motif_Moveme
     Put(attach[i].body, r.attach[i].first);
     Put(attach[i].parent, r.attach[i].second);
   }
+  PutStrings(out->lock, r.lock);
   Put(out->hand, r.hand);
   Put(out->primitive_name, h.primitive_name);
   const learning::Primitive& p = r.primitive;
@@ -289,6 +290,7 @@ void RequestToIdl(const MovementRequest& r, const RequestHeader& h, motif_Moveme
   Put(pi.name, p.name);
   Put(pi.l1, p.task.l1);
   Put(pi.l2, p.task.l2);
+  Put(pi.l2_symmetry, p.task.l2_symmetry == learning::Symmetry::kNone ? "" : learning::SymmetryName(p.task.l2_symmetry));
   pi.polar = p.task.polar;
   pi.axis = p.task.axis;
   pi.duration = p.duration;
@@ -458,6 +460,11 @@ PortableRequest PortableFromIdl(const motif_MovementRequest& in, const Catalogue
       j["attach"][b] = Text(in.attach._buffer[i].parent, src, "attach[" + std::to_string(i) + "].parent");
     }
   }
+  const uint32_t nl = Length(in.lock, Limits::kMaxJoints, src, "lock");
+  if (nl > 0) {
+    j["lock"] = json::array();
+    for (uint32_t i = 0; i < nl; ++i) j["lock"].push_back(Text(in.lock._buffer[i], src, "lock[" + std::to_string(i) + "]"));
+  }
   if (!Text(in.hand, src, "hand").empty()) j["hand"] = Str(in.hand);
 
   // Primitive.
@@ -475,6 +482,8 @@ PortableRequest PortableFromIdl(const motif_MovementRequest& in, const Catalogue
     const std::string l2 = Text(p.l2, src, f + ".l2");
     if (!l2.empty()) pj["task"]["linked_objects"]["L2"] = l2;
     pj["task"]["frame"] = l2.empty() ? "world" : "L2";
+    const std::string symmetry = Text(p.l2_symmetry, src, f + ".l2_symmetry");
+    if (!symmetry.empty()) pj["task"]["l2_symmetry"] = symmetry;
     if (p.polar && (p.axis < 0 || p.axis > 2))
       throw InputError(Field(src, f + ".axis") + ": expected 0 (x), 1 (y) or 2 (z), got " + std::to_string(p.axis));
     pj["task"]["components"] = p.polar ? std::vector<std::string>{"x", "y", "z", "theta", "phi"}
@@ -605,7 +614,8 @@ MovementRequest ValidateIdl(const motif_MovementRequest& in, const Catalogue& ca
   const std::string robot = Str(in.robot).empty() ? cat.default_robot : Str(in.robot);
   const auto mit = cat.models.find(robot);
   if (mit != cat.models.end()) {
-    const Model& m = *mit->second;
+    const movement::Robot& robot_loaded = *mit->second;
+    const Model& m = robot_loaded.model;
     std::set<std::string> bodies;
     for (int b = 0; b < m.num_bodies(); ++b) bodies.insert(m.body(b).name);
     for (const SceneObject& o : r.scene.objects) bodies.insert(o.name);
@@ -613,10 +623,27 @@ MovementRequest ValidateIdl(const motif_MovementRequest& in, const Catalogue& ca
       if (m.FindCoordinate(n) < 0) throw InputError(Field(src, "q0") + ": unknown joint '" + n + "'");
     for (const auto& [n, v] : r.scene.q0)
       if (m.FindCoordinate(n) < 0) throw InputError(Field(src, "scene.q0") + ": unknown joint '" + n + "'");
-    // Hands (and attach parents) may be hand names of the robot description: the movement
-    // layer checks them when the session is built.
-    for (const auto& [b, p] : r.attach)
+    for (const std::string& n : r.lock)
+      if (m.FindCoordinate(n) < 0) throw InputError(Field(src, "lock") + ": unknown joint '" + n + "'");
+    // A hand (and an attach parent) is a hand name of the robot description or a body.
+    auto hand_known = [&](const std::string& name) {
+      return robot_loaded.description.FindHand(name) != nullptr || bodies.count(name) > 0;
+    };
+    auto hand_list = [&] {
+      std::string list;
+      for (const movement::HandDescription& h : robot_loaded.description.hands)
+        list += (list.empty() ? "" : ", ") + h.name;
+      return list.empty() ? std::string("none: name a body") : list;
+    };
+    if (!r.hand.empty() && !hand_known(r.hand))
+      throw InputError(Field(src, "hand") + ": unknown hand or body '" + r.hand + "' (hands of robot '" + robot +
+                       "': " + hand_list() + ")");
+    for (const auto& [b, p] : r.attach) {
       if (!bodies.count(b)) throw InputError(Field(src, "attach") + ": unknown body '" + b + "'");
+      if (!hand_known(p))
+        throw InputError(Field(src, "attach") + ": '" + b + "': unknown parent '" + p + "' (a hand: " + hand_list() +
+                         ", or a body)");
+    }
   }
   return r;
 }
@@ -630,6 +657,9 @@ motif_Status StatusFromName(const std::string& s) {
   if (s == "invalid input") return motif_STATUS_INVALID_INPUT;
   if (s == "cancelled") return motif_STATUS_CANCELLED;
   if (s == "rejected") return motif_STATUS_REJECTED;
+  if (s == "stalled") return motif_STATUS_STALLED;
+  if (s == "clearance not held") return motif_STATUS_CLEARANCE_NOT_HELD;
+  if (s == "joint limit crossed") return motif_STATUS_JOINT_LIMIT_CROSSED;
   return motif_STATUS_FAILED;
 }
 
@@ -642,6 +672,9 @@ const char* StatusName(motif_Status s) {
     case motif_STATUS_INVALID_INPUT: return "invalid input";
     case motif_STATUS_CANCELLED: return "cancelled";
     case motif_STATUS_REJECTED: return "rejected";
+    case motif_STATUS_STALLED: return "stalled";
+    case motif_STATUS_CLEARANCE_NOT_HELD: return "clearance not held";
+    case motif_STATUS_JOINT_LIMIT_CROSSED: return "joint limit crossed";
   }
   return "failed";
 }
@@ -740,6 +773,7 @@ void ResultToIdl(const json& r, const std::string& request_id, const std::string
   Put(out->server_id, server_id);
   Put(out->name, TextOf(r, "name"));
   out->status = StatusFromName(TextOf(r, "status"));
+  out->solver_status = StatusFromName(r.contains("solver_status") ? TextOf(r, "solver_status") : TextOf(r, "status"));
   Put(out->message, TextOf(r, "message"));
   Put(out->solver, TextOf(r, "solver"));
   out->gradient = TextOf(r, "gradient") == "finite-difference" ? motif_GRADIENT_FINITE_DIFFERENCE : motif_GRADIENT_ADJOINT;
@@ -754,6 +788,7 @@ void ResultToIdl(const json& r, const std::string& request_id, const std::string
   PutNumbers(out->t, List(At(tr, "t")));
   PutNumbers(out->q, Flatten(At(tr, "q")));
   const json& tt = At(r, "task_trajectory");
+  Put(out->task_frame, TextOf(tt, "frame"));
   PutNumbers(out->task_x, Flatten(At(tt, "x")));
   PutNumbers(out->task_initial_x, Flatten(At(tt, "initial_x")));
   PutNumbers(out->task_mean, Flatten(At(tt, "mean")));
@@ -762,11 +797,34 @@ void ResultToIdl(const json& r, const std::string& request_id, const std::string
   out->has_clearance_trajectory = ct.is_object();
   PutNumbers(out->clearance_initial, List(At(ct, "initial")));
   PutNumbers(out->clearance_optimised, List(At(ct, "optimised")));
+  out->has_clearance_pairs = At(r, "min_clearance").is_number();
   out->min_clearance = Num(r, "min_clearance");
   out->initial_min_clearance = Num(r, "initial_min_clearance");
+  const json& ck = At(r, "check");
+  out->has_check = ck.is_object();
+  Put(out->check.body_a, TextOf(ck, "body_a"));
+  Put(out->check.body_b, TextOf(ck, "body_b"));
+  out->check.pairs = static_cast<int32_t>(Int(ck, "pairs"));
+  out->check.distance = Num(ck, "distance");
+  out->check.required = Num(ck, "required", 0.0);
+  out->check.time = Num(ck, "time", 0.0);
+  out->check.intended_contact = ck.is_object() && ck.value("intended_contact", false);
+  out->check.held = ck.is_object() && ck.value("held", false);
   out->clearance = Num(r, "clearance", 0.0);
   out->margin = Num(r, "margin", 0.0);
   out->joint_limit_margin = Num(r, "joint_limit_margin");
+  {
+    const json& gm = At(r, "joint_limit_margins");
+    auto* g = Allocate(out->joint_limit_margins, gm.is_object() ? gm.size() : 0);
+    std::size_t i = 0;
+    if (gm.is_object())
+      for (auto it = gm.begin(); it != gm.end(); ++it, ++i) {
+        Put(g[i].group, it.key());
+        Put(g[i].joint, TextOf(*it, "joint"));
+        g[i].margin = Num(*it, "margin");
+        g[i].time = Num(*it, "time", 0.0);
+      }
+  }
   const json& st = At(r, "stats");
   out->stats.iterations = static_cast<int32_t>(Int(st, "iterations"));
   out->stats.evaluations = static_cast<int32_t>(Int(st, "evaluations"));
@@ -790,6 +848,7 @@ json ResultFromIdl(const motif_MovementResult& in) {
   if (in.joints._length == 0 && in.t._length == 0 && in.cost._length == 0) return r;
   const std::vector<std::string> components = StringsOf(in.components);
   const std::size_t d = components.size(), nq = in.joints._length;
+  r["solver_status"] = StatusName(in.solver_status);
   r["solver"] = Str(in.solver);
   r["gradient"] = in.gradient == motif_GRADIENT_FINITE_DIFFERENCE ? "finite-difference" : "adjoint";
   r["cost"] = CostJson(in.cost);
@@ -797,6 +856,7 @@ json ResultFromIdl(const motif_MovementResult& in) {
   r["viapoints"] = {{"times", ListJson(in.viapoint_times)}, {"components", components}, {"values", RowsJson(in.viapoints, d)}};
   r["trajectory"] = {{"t", ListJson(in.t)}, {"joints", StringsOf(in.joints)}, {"q", RowsJson(in.q, nq)}};
   r["task_trajectory"] = {{"components", components},
+                          {"frame", Str(in.task_frame)},
                           {"x", RowsJson(in.task_x, d)},
                           {"initial_x", RowsJson(in.task_initial_x, d)},
                           {"mean", RowsJson(in.task_mean, d)},
@@ -805,11 +865,29 @@ json ResultFromIdl(const motif_MovementResult& in) {
     r["clearance_trajectory"] = {{"initial", ListJson(in.clearance_initial)}, {"optimised", ListJson(in.clearance_optimised)}};
   else
     r["clearance_trajectory"] = nullptr;
-  r["min_clearance"] = Finite(in.min_clearance);
+  r["min_clearance"] = in.has_clearance_pairs ? Finite(in.min_clearance) : json("no pair checked");
+  if (in.has_check)
+    r["check"] = {{"pairs", in.check.pairs},
+                  {"body_a", Str(in.check.body_a)},
+                  {"body_b", Str(in.check.body_b)},
+                  {"distance", Finite(in.check.distance)},
+                  {"required", in.check.required},
+                  {"time", in.check.time},
+                  {"intended_contact", in.check.intended_contact},
+                  {"held", in.check.held}};
+  else
+    r["check"] = "no pair checked";
   r["initial_min_clearance"] = Finite(in.initial_min_clearance);
   r["clearance"] = in.clearance;
   r["margin"] = in.margin;
   r["joint_limit_margin"] = Finite(in.joint_limit_margin);
+  json margins = json::object();
+  for (uint32_t i = 0; i < in.joint_limit_margins._length; ++i) {
+    const motif_GroupMargin& g = in.joint_limit_margins._buffer[i];
+    margins[Str(g.group)] = Str(g.joint).empty() ? json("no limited joint")
+                                                 : json{{"joint", Str(g.joint)}, {"margin", Finite(g.margin)}, {"time", g.time}};
+  }
+  r["joint_limit_margins"] = margins;
   r["stats"] = {{"iterations", in.stats.iterations},
                 {"evaluations", in.stats.evaluations},
                 {"gradient_evaluations", in.stats.gradient_evaluations},

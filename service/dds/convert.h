@@ -44,11 +44,11 @@ struct Limits {
 /// primitives and scenes (name → loaded).
 struct Catalogue {
   std::string default_robot = "humanoid";
-  std::map<std::string, std::string> robots;  ///< name → URDF path
-  std::map<std::string, std::shared_ptr<const Model>> models;
+  std::map<std::string, std::string> robots;  ///< name → description (.json) or URDF path
+  std::map<std::string, std::shared_ptr<const movement::Robot>> models;  ///< name → loaded robot
   std::map<std::string, learning::Primitive> primitives;
   std::map<std::string, Scene> scenes;
-  /// Adds a robot (loads its URDF; InputError if it cannot).
+  /// Adds a robot (loads its description and URDF once per process; InputError if it cannot).
   void AddRobot(const std::string& name, const std::string& urdf);
   /// Loads every *.primitive.json (name = stem without ".primitive") / *.json scene of a dir.
   void AddPrimitives(const std::string& dir);

@@ -33,18 +33,25 @@ bool WriteAll(int fd, const std::string& text) {
 
 void RecheckResult(json& r) {
   if (r.value("status", "") != "converged") return;
+  // The movement layer re-checks already (movement.h, 8.): this is the server's own guard, with
+  // the same statuses, for a result whose numbers contradict its "converged".
+  const json& check = r.contains("check") ? r["check"] : json();
   const double required = r.value("clearance", 0.0);
-  const double clearance = r["min_clearance"].is_number() ? r["min_clearance"].get<double>() : INFINITY;
-  const double margin = r["joint_limit_margin"].is_number() ? r["joint_limit_margin"].get<double>() : INFINITY;
-  std::string failed;
-  if (clearance < required)
-    failed = "clearance " + std::to_string(clearance) + " m along the path is below the required " +
-             std::to_string(required) + " m";
-  if (margin < 0) failed += std::string(failed.empty() ? "" : "; ") + "a joint limit is exceeded (margin " +
-                            std::to_string(margin) + ")";
-  if (failed.empty()) return;
-  r["status"] = "failed";
-  r["message"] = "re-check after convergence: " + failed;
+  const double clearance = r.contains("min_clearance") && r["min_clearance"].is_number()
+                               ? r["min_clearance"].get<double>() : INFINITY;
+  const double margin = r.contains("joint_limit_margin") && r["joint_limit_margin"].is_number()
+                            ? r["joint_limit_margin"].get<double>() : INFINITY;
+  const bool clearance_failed = check.is_object() ? !check.value("held", true) : clearance < required;
+  if (clearance_failed) {
+    r["status"] = "clearance not held";
+    r["message"] = "re-check after convergence: clearance " +
+                   std::to_string(check.is_object() && check["distance"].is_number() ? check["distance"].get<double>()
+                                                                                     : clearance) +
+                   " m along the path is below the required " + std::to_string(required) + " m";
+  } else if (margin < 0) {
+    r["status"] = "joint limit crossed";
+    r["message"] = "re-check after convergence: a joint limit is exceeded (margin " + std::to_string(margin) + ")";
+  }
 }
 
 json SolveJob(const PortableRequest& pr, const std::string& source, double deadline_in) {

@@ -27,8 +27,10 @@ int RunWorker(int in_fd, int out_fd);
 /// cut so that the result is ready by then.
 nlohmann::json SolveJob(const PortableRequest& request, const std::string& source, double deadline_in);
 
-/// Re-checks a converged result (min clearance ≥ clearance, joint-limit margin ≥ 0); turns it
-/// into "failed" with a message saying which check failed. Other statuses are left alone.
+/// Re-checks a converged result (the clearance check held, or min clearance ≥ clearance without
+/// one; joint-limit margin ≥ 0); turns it into "clearance not held" or "joint limit crossed"
+/// (the movement layer's statuses) with a message saying which check failed. Other statuses are
+/// left alone.
 void RecheckResult(nlohmann::json& result);
 
 }  // namespace motif::dds

@@ -405,10 +405,7 @@ TEST_F(BenchCli, KilledWorkerIsRecordedAsFailed) {
 
 // --via-dds: the same runs through a real `motif serve` on this test's own loopback domain give
 // the same rows as local workers.
-// Disabled, open defect (issues 12/16): since the movement layer landed, a generated request
-// solved through motif serve gives another result than the same request solved locally
-// (e.g. cost 4985 against 126): the DDS path loses part of the request; not yet diagnosed.
-TEST_F(BenchCli, DISABLED_ViaDdsAgreesWithLocalWorkers) {
+TEST_F(BenchCli, ViaDdsAgreesWithLocalWorkers) {
   setenv("CYCLONEDDS_URI", ("file://" + Source("service/dds/cyclonedds-loopback.xml")).c_str(), 1);
   const int domain = 220 + static_cast<int>(getpid() % 10);
   const std::string set = Generate(1, 8, Path("set"), 10);

@@ -41,6 +41,7 @@ void ExpectSameRequest(const MovementRequest& a, const MovementRequest& b) {
   EXPECT_EQ(a.have_q0, b.have_q0);
   EXPECT_EQ(a.q0, b.q0);
   EXPECT_EQ(a.attach, b.attach);
+  EXPECT_EQ(a.lock, b.lock);
   EXPECT_EQ(a.viapoints, b.viapoints);
   EXPECT_EQ(a.duration, b.duration);
   EXPECT_EQ(a.dt, b.dt);
@@ -71,6 +72,7 @@ void ExpectSameRequest(const MovementRequest& a, const MovementRequest& b) {
     EXPECT_EQ(x.parent, y.parent);
     EXPECT_EQ(x.saliency, y.saliency);
     EXPECT_EQ(x.mass, y.mass);
+    EXPECT_EQ(x.symmetry, y.symmetry) << x.name;
     ExpectSameIso(x.X_PO, y.X_PO, x.name + " pose");
     ASSERT_EQ(x.X_OGrasp.has_value(), y.X_OGrasp.has_value());
     if (x.X_OGrasp) ExpectSameIso(*x.X_OGrasp, *y.X_OGrasp, x.name + " grasp");
@@ -86,6 +88,7 @@ void ExpectSameRequest(const MovementRequest& a, const MovementRequest& b) {
   EXPECT_EQ(p.name, q.name);
   EXPECT_EQ(p.task.l1, q.task.l1);
   EXPECT_EQ(p.task.l2, q.task.l2);
+  EXPECT_EQ(p.task.l2_symmetry, q.task.l2_symmetry);
   EXPECT_EQ(p.task.polar, q.task.polar);
   EXPECT_EQ(p.task.axis, q.task.axis);
   EXPECT_EQ(p.duration, q.duration);
@@ -108,7 +111,8 @@ TEST(Convert, ShippedRequestsRoundTripExactly) {
   const Catalogue cat = TestCatalogue();
   for (const std::string& path : ShippedRequests()) {
     SCOPED_TRACE(path);
-    const MovementRequest r = LoadRequest(path);
+    MovementRequest r = LoadRequest(path);
+    if (r.lock.empty()) r.lock = {"head_pan", "head_tilt"};  // every field travels, also one the files leave out
     Sample<motif_MovementRequest> s(&motif_MovementRequest_desc);
     RequestToIdl(r, Header("t/1"), s.get());
     const MovementRequest back = RequestFromIdl(*s, cat);
@@ -140,8 +144,7 @@ TEST(Convert, SceneAndPrimitiveByName) {
 }
 
 // Each case breaks one field; the message must name it.
-// Disabled, open defect (issue 12): one of the named fields is no longer refused with its name since the movement layer and the hardening limits landed (not yet diagnosed).
-TEST(Convert, DISABLED_InvalidFieldsAreNamed) {
+TEST(Convert, InvalidFieldsAreNamed) {
   const Catalogue cat = TestCatalogue();
   const MovementRequest r = LoadRequest(ShippedRequests().front());
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -180,8 +183,7 @@ TEST(Convert, DISABLED_InvalidFieldsAreNamed) {
   }
 }
 
-// Disabled, open defect (issue 12): the movement layer's new result fields (check, solver_status, joint_limit_margins, min_clearance as text, task_trajectory.frame) have no IDL counterpart yet.
-TEST(Convert, DISABLED_ResultRoundTripIsExact) {
+TEST(Convert, ResultRoundTripIsExact) {
   MovementRequest r = LoadRequest(ShippedRequests().front());
   r.solver.max_iterations = 2;
   auto session = BuildSession(r);
@@ -206,12 +208,17 @@ TEST(Convert, RecheckBeforeConverged) {
   EXPECT_EQ(r["status"], "converged");
   r["min_clearance"] = 0.01;
   RecheckResult(r);
-  EXPECT_EQ(r["status"], "failed");
+  EXPECT_EQ(r["status"], "clearance not held");
   EXPECT_NE(r["message"].get<std::string>().find("clearance"), std::string::npos);
   r = {{"status", "converged"}, {"clearance", 0.02}, {"min_clearance", nullptr}, {"joint_limit_margin", -0.001}};
   RecheckResult(r);
-  EXPECT_EQ(r["status"], "failed");
+  EXPECT_EQ(r["status"], "joint limit crossed");
   EXPECT_NE(r["message"].get<std::string>().find("joint limit"), std::string::npos);
+  // A re-check pair that did not hold wins over the overall minimum.
+  r = {{"status", "converged"}, {"clearance", 0.02}, {"min_clearance", 0.05}, {"joint_limit_margin", 0.1},
+       {"check", {{"held", false}, {"distance", 0.01}}}};
+  RecheckResult(r);
+  EXPECT_EQ(r["status"], "clearance not held");
   r = {{"status", "iteration limit"}, {"clearance", 0.02}, {"min_clearance", 0.0}, {"joint_limit_margin", -1}};
   RecheckResult(r);
   EXPECT_EQ(r["status"], "iteration limit");

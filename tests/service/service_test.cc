@@ -27,10 +27,7 @@ void ExpectSameSolution(const nlohmann::json& a, const nlohmann::json& b, const 
 }
 
 // For each shipped request: `motif request` through `motif serve` gives what `motif solve` gives.
-// Disabled, open defect (issue 12): the IDL status enumeration has no "clearance not held" /
-// "joint limit crossed" (the movement layer's re-checked statuses), so a served result says "failed"
-// with another exit status than motif solve.
-TEST_F(ServiceTest, DISABLED_ShippedRequestsAsSolve) {
+TEST_F(ServiceTest, ShippedRequestsAsSolve) {
   StartServer("s1", 2);
   struct Run {
     std::string name, solved, served;

@@ -8,6 +8,7 @@
 // Servers are `motif serve` processes started beside this binary on a private domain with the
 // loopback configuration (service/dds/cyclonedds-loopback.xml) unless CYCLONEDDS_URI is set.
 #include "service/dds/client.h"
+#include "service/dds/worker.h"
 
 #include <benchmark/benchmark.h>
 
@@ -95,14 +96,14 @@ void BM_ServiceInProcess(benchmark::State& state) {
 BENCHMARK(BM_ServiceInProcess)->Name("Service/InProcess/tiny")->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The CPU work the service adds around a solve, in one process: the client's RequestToIdl,
-// the server's validation (ValidateIdl), the worker pipe's JSON text both ways and the
+// the server's validation (ValidateIdl), the worker pipe's frames (CBOR) both ways and the
 // worker's Materialise, and the result's JSON → IDL → JSON.
 void BM_ServiceConversions(benchmark::State& state) {
   const MovementRequest r = Tiny();
   auto session = BuildSession(r);
   const nlohmann::json result = SolveRequest(*session);
   dds::Catalogue cat;
-  cat.AddRobot("humanoid", DefaultRobotPath());
+  cat.AddRobot("humanoid", movement::DefaultRobotDescriptionPath());
   dds::RequestHeader h;
   h.request_id = "bench/1";
   for (auto _ : state) {
@@ -110,10 +111,12 @@ void BM_ServiceConversions(benchmark::State& state) {
     dds::RequestToIdl(r, h, s.get());
     dds::PortableRequest pr;
     dds::ValidateIdl(*s, cat, &pr);
-    const std::string line = nlohmann::json{{"request", pr.request}, {"poses", pr.poses}}.dump();
-    const nlohmann::json job = nlohmann::json::parse(line);
+    std::string pipe = dds::EncodeFrame(nlohmann::json{{"request", pr.request}, {"poses", pr.poses}});
+    nlohmann::json job, back;
+    dds::TakeFrame(pipe, job);
     benchmark::DoNotOptimize(dds::Materialise({job["request"], job["poses"]}, "bench"));
-    const nlohmann::json back = nlohmann::json::parse(nlohmann::json{{"result", result}}.dump());
+    pipe = dds::EncodeFrame(nlohmann::json{{"result", result}});
+    dds::TakeFrame(pipe, back);
     dds::Sample<motif_MovementResult> rs(&motif_MovementResult_desc);
     dds::ResultToIdl(back["result"], "bench/1", "c", "s", 0.0, rs.get());
     benchmark::DoNotOptimize(dds::ResultFromIdl(*rs));

@@ -1,6 +1,7 @@
 #include "service/dds/server.h"
 
 #include "model/error.h"
+#include "service/dds/worker.h"
 
 #include <cerrno>
 #include <chrono>
@@ -149,7 +150,7 @@ struct Server::Impl {
   bool Dispatch(Worker& w, Job job) {
     json line{{"id", job.id}, {"request", job.request.request}, {"poses", job.request.poses}};
     if (job.deadline) line["deadline_in"] = Seconds(Clock::now(), *job.deadline);
-    const std::string text = line.dump() + "\n";
+    const std::string text = EncodeFrame(line);
     std::size_t done = 0;
     while (done < text.size()) {
       const ssize_t n = write(w.in, text.data() + done, text.size() - done);
@@ -340,15 +341,13 @@ struct Server::Impl {
       if (n < 0) break;
       w.out_buf.append(buf, static_cast<std::size_t>(n));
     }
-    std::size_t pos;
-    while ((pos = w.out_buf.find('\n')) != std::string::npos) {
+    while (true) {
       json line;
       try {
-        line = json::parse(w.out_buf.substr(0, pos));
-      } catch (const json::parse_error&) {
+        if (!TakeFrame(w.out_buf, line)) break;
+      } catch (const InputError&) {
         line = json::object();
       }
-      w.out_buf.erase(0, pos + 1);
       if (!w.job) continue;
       Job job = std::move(*w.job);
       w.job.reset();

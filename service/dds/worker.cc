@@ -4,7 +4,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <string>
 #include <unistd.h>
 
@@ -30,6 +32,36 @@ bool WriteAll(int fd, const std::string& text) {
 }
 
 }  // namespace
+
+std::string EncodeFrame(const json& message) {
+  const std::vector<std::uint8_t> body = json::to_cbor(message);
+  std::string frame(8 + body.size(), '\0');
+  const std::uint64_t n = body.size();
+  for (int i = 0; i < 8; ++i) frame[i] = static_cast<char>((n >> (8 * i)) & 0xff);
+  std::memcpy(frame.data() + 8, body.data(), body.size());
+  return frame;
+}
+
+bool TakeFrame(std::string& buffer, json& message, std::size_t max_bytes) {
+  if (buffer.size() < 8) return false;
+  std::uint64_t n = 0;
+  for (int i = 0; i < 8; ++i) n |= static_cast<std::uint64_t>(static_cast<unsigned char>(buffer[i])) << (8 * i);
+  if (n > max_bytes) {
+    buffer.clear();
+    throw InputError("worker pipe: a frame of " + std::to_string(n) + " bytes, expected at most " +
+                     std::to_string(max_bytes));
+  }
+  if (buffer.size() < 8 + n) return false;
+  const auto* b = reinterpret_cast<const std::uint8_t*>(buffer.data() + 8);
+  try {
+    message = json::from_cbor(b, b + n);
+  } catch (const json::exception& e) {
+    buffer.erase(0, 8 + n);
+    throw InputError(std::string("worker pipe: malformed frame: ") + e.what());
+  }
+  buffer.erase(0, 8 + n);
+  return true;
+}
 
 void RecheckResult(json& r) {
   if (r.value("status", "") != "converged") return;
@@ -97,32 +129,31 @@ json SolveJob(const PortableRequest& pr, const std::string& source, double deadl
 
 int RunWorker(int in_fd, int out_fd) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
-  std::FILE* in = fdopen(in_fd, "r");
-  if (!in) return 3;
-  std::string line;
+  std::string buffer;
   char buf[65536];
   while (true) {
-    line.clear();
-    bool eof = true;
-    while (std::fgets(buf, sizeof buf, in)) {
-      eof = false;
-      line += buf;
-      if (!line.empty() && line.back() == '\n') break;
-    }
-    if (eof && line.empty()) return 0;
     json job;
+    bool have = false;
     try {
-      job = json::parse(line);
-    } catch (const json::parse_error& e) {
-      std::fprintf(stderr, "motif serve --worker: malformed job line: %s\n", e.what());
+      have = TakeFrame(buffer, job);
+    } catch (const InputError& e) {
+      std::fprintf(stderr, "motif serve --worker: %s\n", e.what());
       return 3;
+    }
+    if (!have) {
+      const ssize_t n = read(in_fd, buf, sizeof buf);
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) return 3;
+      if (n == 0) return buffer.empty() ? 0 : 3;  // EOF (mid-frame: the server died)
+      buffer.append(buf, static_cast<std::size_t>(n));
+      continue;
     }
     PortableRequest pr{job.at("request"), job.at("poses")};
     const std::string id = job.at("id").get<std::string>();
     const double deadline_in = job.contains("deadline_in") ? job["deadline_in"].get<double>() : -1.0;
     json result = SolveJob(pr, "request '" + id + "'", deadline_in);
     std::fflush(stdout);
-    if (!WriteAll(out_fd, json{{"id", id}, {"result", result}}.dump() + "\n")) return 3;
+    if (!WriteAll(out_fd, EncodeFrame(json{{"id", id}, {"result", result}}))) return 3;
   }
 }
 

@@ -3,7 +3,9 @@
 /// is its own process (`motif serve --worker`, started by the server with fork/exec) solving
 /// one request at a time.
 ///
-/// Pipe protocol (one JSON object per line):
+/// Pipe protocol: frames of an 8-byte little-endian length followed by that many bytes of CBOR
+/// (RFC 8949, nlohmann::json::to_cbor) of one object. CBOR keeps every double bit for bit and
+/// costs no number formatting or parsing, which JSON text did (about half the service's CPU).
 ///   server → worker, on the worker's stdin:
 ///     {"id": request id, "request": PortableRequest.request, "poses": PortableRequest.poses,
 ///      "deadline_in": s left until the request's deadline (absent: none)}
@@ -17,6 +19,13 @@
 #include <nlohmann/json.hpp>
 
 namespace motif::dds {
+
+/// One frame of the pipe protocol.
+std::string EncodeFrame(const nlohmann::json& message);
+/// Takes the first complete frame off `buffer` into `message`; false if none is complete yet.
+/// Throws InputError for a frame whose length exceeds `max_bytes` or whose CBOR is malformed
+/// (the frame is dropped).
+bool TakeFrame(std::string& buffer, nlohmann::json& message, std::size_t max_bytes = std::size_t{1} << 30);
 
 /// The worker loop (reads jobs from `in_fd`, writes results to `out_fd`); returns 0 at EOF.
 int RunWorker(int in_fd, int out_fd);

@@ -418,6 +418,20 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
       collision = std::make_shared<CollisionCost>(*s_.collision, r.margin, 1.0, s_.clearance_pairs);
       c.AddSecondaryCost(collision);
     }
+    // Coordinated bimanual (a hand holds L2): that hand also keeps L2 l2_lift above where it was
+    // grasped. The relative movement alone lets the IK share it between both arms, and the
+    // share of the arm holding L2 would push L2 into the table (the plan's rollout does: its
+    // re-check reports it), where physics stops it and L1 lags behind its reference.
+    int l2_holder = -1;
+    for (const auto& [object, carrier] : grasps_)
+      if (object == l2_) l2_holder = carrier;
+    double l2_height = 0.0;
+    if (l2_holder > 0 && o_.l2_lift >= 0) {
+      std::vector<std::shared_ptr<const Task>> tasks = c.tasks();
+      tasks.push_back(std::make_shared<PositionTask>("l2_height", BodyRef::Of(l2_), BodyRef::World(), BodyRef::World(), "z"));
+      c.SetTasks(tasks);
+      l2_height = world_->BodyPose(l2_).translation().z() + o_.l2_lift;
+    }
     c.Reset(q_meas_, world_->JointVelocities());
     std::vector<ViaPoint> points;
     int rows = 0, ntask = 0;
@@ -432,6 +446,7 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
         named.emplace_back(c.tasks()[i]->name(), vias.col(k).segment(o, d));
         o += d;
       }
+      if (l2_holder > 0 && o_.l2_lift >= 0) named.emplace_back("l2_height", Eigen::VectorXd::Constant(1, l2_height));
       points.push_back(c.MakeViaPoint(duration * (k + 1) / vias.cols(), named));
     }
     c.SetViaPoints(points);
@@ -454,19 +469,26 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
     std::vector<std::shared_ptr<const Task>> tasks{
         std::make_shared<PositionTask>(hn + "_position", BodyRef::Of(l2_carrier), BodyRef::World(), BodyRef::World()),
         std::make_shared<EulerTask>(hn + "_orientation", BodyRef::Of(l2_carrier), BodyRef::World())};
-    if (l1_ > 0 && l1_ != l2_) {  // L1 stays on L2 (unspecified targets keep their current value)
-      tasks.push_back(std::make_shared<PositionTask>("l1_in_l2", BodyRef::Of(l1_), BodyRef::Of(l2_), BodyRef::Of(l2_)));
-      tasks.push_back(std::make_shared<EulerTask>("l1_in_l2_orientation", BodyRef::Of(l1_), BodyRef::Of(l2_)));
-    }
+    // L1 stays on L2: the movement's own L1-in-L2 task at the primitive's final mean, its
+    // orientation task (if any) at its current value.
+    const Controller& session_controller = *problem.setup().controller;
+    const int imitated = std::min<int>(2, static_cast<int>(session_controller.tasks().size()));
+    for (int i = 0; i < imitated; ++i) tasks.push_back(session_controller.tasks()[i]);
+    c.SetLinkedObjects(s_.links.get());
     c.SetTasks(tasks);
     c.Reset(q_meas_, world_->JointVelocities());
+    const learning::Primitive& prim = r.primitive;
+    const Eigen::VectorXd l1_goal = prim.mean.row(prim.steps() - 1).head(3).transpose();
     const Iso3 X_2H = world_->BodyPose(l2_).inverse() * world_->BodyPose(l2_carrier);
     const Iso3 X_WH = reference_pose_[l2_] * X_2H;  // the hand where L2 stands at its place
     const Vec3 euler = EulerTask::FromRotation(X_WH.linear());
     const Vec3 down = X_WH.translation() + o_.place_height * Vec3::UnitZ();
     const Vec3 above = X_WH.translation() + o_.place_lift * Vec3::UnitZ();
-    c.SetViaPoints({c.MakeViaPoint(0.5 * o_.place_duration, {{hn + "_position", above}, {hn + "_orientation", euler}}),
-                    c.MakeViaPoint(0.85 * o_.place_duration, {{hn + "_position", down}, {hn + "_orientation", euler}})});
+    const std::string l1_task = session_controller.tasks()[0]->name();
+    c.SetViaPoints({c.MakeViaPoint(0.5 * o_.place_duration,
+                                   {{hn + "_position", above}, {hn + "_orientation", euler}, {l1_task, l1_goal}}),
+                    c.MakeViaPoint(0.85 * o_.place_duration,
+                                   {{hn + "_position", down}, {hn + "_orientation", euler}, {l1_task, l1_goal}})});
     RunPhase(c, "place", o_.place_duration);
   }
 
@@ -487,20 +509,23 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
     Controller c(model_, ExecutionControllerOptions());
     c.AddSecondaryCost(LimitCostWithout(model_, grippers_));
     std::vector<std::shared_ptr<const Task>> tasks;
-    std::vector<std::pair<std::string, Eigen::VectorXd>> named;
+    std::vector<std::pair<std::string, Eigen::VectorXd>> named, named_back;
     for (const auto& [object, carrier] : grasps_) {
       const std::string hn = model_.body(carrier).name;
       const Iso3 X = world_->BodyPose(carrier);
       tasks.push_back(std::make_shared<PositionTask>(hn + "_position", BodyRef::Of(carrier), BodyRef::World(),
                                                      BodyRef::World()));
       tasks.push_back(std::make_shared<EulerTask>(hn + "_orientation", BodyRef::Of(carrier), BodyRef::World()));
-      const Vec3 goal = X.translation() - o_.retract_distance * X.linear().col(2) + o_.retract_lift * Vec3::UnitZ();
-      named.emplace_back(hn + "_position", goal);
+      const Vec3 back = X.translation() - o_.retract_distance * X.linear().col(2);
+      named_back.emplace_back(hn + "_position", back);
+      named_back.emplace_back(hn + "_orientation", EulerTask::FromRotation(X.linear()));
+      named.emplace_back(hn + "_position", Vec3(back + o_.retract_lift * Vec3::UnitZ()));
       named.emplace_back(hn + "_orientation", EulerTask::FromRotation(X.linear()));
     }
     c.SetTasks(tasks);
     c.Reset(q_meas_, world_->JointVelocities());
-    c.SetViaPoints({c.MakeViaPoint(0.8 * o_.retract_duration, named)});
+    // Straight back first (the fingers leave the object at the height they held it), then up.
+    c.SetViaPoints({c.MakeViaPoint(0.5 * o_.retract_duration, named_back), c.MakeViaPoint(0.9 * o_.retract_duration, named)});
     RunPhase(c, "retract", o_.retract_duration);
   }
   Hold("settle", o_.settle_time);

@@ -11,7 +11,8 @@
 ///   3. grasp: body schema Attach(object, hand) and Bullet's fixed constraint at the same
 ///      instant (sim/world.h), at the measured relative pose;
 ///   4. the optimised movement: the request's tasks (L1 in L2, its axis or upright, gaze) with
-///      the given via-points, for the request's duration plus hold_time;
+///      the given via-points, for the request's duration plus hold_time; when a hand holds L2,
+///      one task more holds L2's height l2_lift above where it was grasped;
 ///   4b. place (when a hand holds L2, as in the paper's bimanual experiment): L2 goes back
 ///      upright to where it was picked up (place_lift above it at 0.5 × place_duration, then
 ///      place_height above it at 0.85 ×), L1 kept where it is relative to L2;
@@ -95,6 +96,9 @@ struct ExecuteOptions {
   double pregrasp_distance = 0.12;   ///< m back along the approach axis: second via-point
   double pregrasp_lift = 0.03;       ///< m up at the pre-grasp
   double hold_time = 0.5;            ///< after the movement's duration, before release
+  /// A hand holding L2 (coordinated bimanual) keeps it this far above where it was grasped during
+  /// the movement (m; negative: no such task), step 4.
+  double l2_lift = 0.03;
   /// Putting down an L2 held by a hand (step 4b): phase length, height above its place of the
   /// first via-point, height above its place of the last one (s, m, m).
   double place_duration = 2.0, place_lift = 0.05, place_height = 0.002;

@@ -39,11 +39,8 @@ bool TouchedObstacle(const nlohmann::json& outcome) {
   return false;
 }
 
-// Every shipped request but bimanual_stack, optimised and executed: placed within 1 cm and 5°,
-// nothing touched or knocked over. (bimanual_stack's plan is not physically feasible: its own
-// re-check says "clearance not held" (L2, in the right hand, 8.6 cm inside the table top), and it
-// carries L1 through the right hand, which the plan's pairs leave out; in physics L1 stays
-// about 8 cm from its goal. Its place phase is tested below; see the report of issue 13.)
+// Every shipped request, optimised and executed: placed within 1 cm and 5°, nothing touched or
+// knocked over (bimanual_stack with L2 held in the right hand, then put down, service/execute.h).
 class ShippedExecution : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(ShippedExecution, SucceedsInPhysics) {
@@ -65,7 +62,7 @@ TEST_P(ShippedExecution, SucceedsInPhysics) {
     EXPECT_FALSE(TouchedObstacle(outcome));
   }
 }
-INSTANTIATE_TEST_SUITE_P(Requests, ShippedExecution, ::testing::Values("stack_left", "stack_obstacle", "rotate_box"),
+INSTANTIATE_TEST_SUITE_P(Requests, ShippedExecution, ::testing::Values("stack_left", "stack_obstacle", "rotate_box", "bimanual_stack"),
                          [](const auto& param_info) { return param_info.param; });
 
 // The bimanual sequence puts L2, held in the right hand, back upright where it was picked up

@@ -290,7 +290,10 @@ Mat3 PrimitiveInertia(const Geometry& g, double m) {
 }  // namespace
 
 Scene ParseScene(const std::string& json_text, const std::string& source) {
-  const Json root = ParseJson(json_text, source);
+  return ParseScene(ParseJson(json_text, source), source);
+}
+
+Scene ParseScene(const Json& root, const std::string& source) {
   RequireObject(root, source);
   CheckKeys(root, source, {"name", "description", "robot", "objects"});
 

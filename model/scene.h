@@ -36,6 +36,7 @@
 /// Objects are listed parents first or in any order; "parent" may name an object defined
 /// later. Every malformed entry raises InputError naming the file, the entry and what was
 /// expected (e.g. `scene.json: objects[2] ("tray"): "shapes"[0]: expected "radius" > 0`).
+#include <nlohmann/json_fwd.hpp>
 #include "model/model.h"
 
 #include <map>
@@ -77,6 +78,8 @@ struct Scene {
 Scene LoadScene(const std::string& path);
 /// Same from JSON text; `source` names it in messages.
 Scene ParseScene(const std::string& json_text, const std::string& source);
+/// Same from parsed JSON (an inline scene inside a request: no second text round).
+Scene ParseScene(const nlohmann::json& root, const std::string& source);
 
 /// Adds every scene object to the model as a body hanging from the world or its parent
 /// object through a fixed joint (Body::is_object set, saliency, grasp frame copied).

@@ -107,7 +107,7 @@ MovementRequest ParseRequest(const json& j, const std::string& source, const std
   if (j["scene"].is_string())
     r.scene = LoadScene(Resolve(j["scene"].get<std::string>(), base_dir));
   else if (j["scene"].is_object())
-    r.scene = ParseScene(j["scene"].dump(), source + ": \"scene\"");
+    r.scene = ParseScene(j["scene"], source + ": \"scene\"");
   else
     throw InputError(Where(source, "scene") + ": expected a file name or a scene object");
 
@@ -115,7 +115,7 @@ MovementRequest ParseRequest(const json& j, const std::string& source, const std
   if (j["primitive"].is_string())
     r.primitive = learning::LoadPrimitive(Resolve(j["primitive"].get<std::string>(), base_dir));
   else if (j["primitive"].is_object())
-    r.primitive = learning::ParsePrimitive(j["primitive"].dump(), source + ": \"primitive\"");
+    r.primitive = learning::ParsePrimitive(j["primitive"], source + ": \"primitive\"");
   else
     throw InputError(Where(source, "primitive") + ": expected a file name or a primitive object");
 

@@ -162,6 +162,10 @@ Primitive ParsePrimitive(const std::string& json_text, const std::string& source
     throw InputError(source + ": not valid JSON (" +
                      (what.rfind(source + ": ", 0) == 0 ? what.substr(source.size() + 2) : what) + ")");
   }
+  return ParsePrimitive(j, source);
+}
+
+Primitive ParsePrimitive(const json& j, const std::string& source) {
   const Reader r(source);
   namespace lim = motif::limits;
   if (!j.is_object()) r.Fail("(top level)", "a JSON object");

@@ -29,6 +29,7 @@
 #include "solver/learning/task_space.h"
 
 #include <Eigen/Core>
+#include <nlohmann/json_fwd.hpp>
 
 #include <string>
 #include <vector>
@@ -62,6 +63,8 @@ void SavePrimitive(const Primitive& primitive, const std::string& path);
 /// D = d+1, weights ≥ 0 summing to 1 within 1e-6, positive definite covariances), finite
 /// numbers. Throws InputError naming the field and what was expected.
 Primitive ParsePrimitive(const std::string& json_text, const std::string& source);
+/// Same from parsed JSON (an inline primitive inside a request: no second text round).
+Primitive ParsePrimitive(const nlohmann::json& j, const std::string& source);
 /// Reads a primitive file; throws InputError if it cannot be read or is invalid.
 Primitive LoadPrimitive(const std::string& path);
 

@@ -124,6 +124,17 @@ struct Server::Impl {
     w.log = c[0];
     fcntl(w.out, F_SETFL, O_NONBLOCK);
     fcntl(w.log, F_SETFL, O_NONBLOCK);
+    // The robots this server serves, loaded once by the worker before its first request.
+    json preload = json::array();
+    for (const auto& [name, path] : o.catalogue.robots) preload.push_back(path);
+    const std::string text = EncodeFrame(json{{"preload", preload}});
+    std::size_t done = 0;
+    while (done < text.size()) {
+      const ssize_t n = write(w.in, text.data() + done, text.size() - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) break;  // a dead worker is noticed by its EOF
+      done += static_cast<std::size_t>(n);
+    }
   }
 
   // Ends a worker process (SIGKILL when `kill`, else closes its stdin) and reaps it.

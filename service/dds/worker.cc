@@ -148,6 +148,17 @@ int RunWorker(int in_fd, int out_fd) {
       buffer.append(buf, static_cast<std::size_t>(n));
       continue;
     }
+    if (job.contains("preload")) {
+      // Robots loaded once per worker process (SharedRobot) before the first request needs them.
+      for (const json& path : job["preload"]) {
+        try {
+          SharedRobot(path.get<std::string>());
+        } catch (const std::exception& e) {
+          std::fprintf(stderr, "motif serve --worker: preloading %s: %s\n", path.dump().c_str(), e.what());
+        }
+      }
+      continue;
+    }
     PortableRequest pr{job.at("request"), job.at("poses")};
     const std::string id = job.at("id").get<std::string>();
     const double deadline_in = job.contains("deadline_in") ? job["deadline_in"].get<double>() : -1.0;

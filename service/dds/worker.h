@@ -6,7 +6,10 @@
 /// Pipe protocol: frames of an 8-byte little-endian length followed by that many bytes of CBOR
 /// (RFC 8949, nlohmann::json::to_cbor) of one object. CBOR keeps every double bit for bit and
 /// costs no number formatting or parsing, which JSON text did (about half the service's CPU).
-///   server → worker, on the worker's stdin:
+///   server → worker, on the worker's stdin, first after the start:
+///     {"preload": [robot description or URDF path, ...]}: loaded once (SharedRobot: URDF model and
+///      description) before any request, and shared by every request the worker solves;
+///   then per request:
 ///     {"id": request id, "request": PortableRequest.request, "poses": PortableRequest.poses,
 ///      "deadline_in": s left until the request's deadline (absent: none)}
 ///   worker → server, on fd 3:

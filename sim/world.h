@@ -17,8 +17,8 @@
 /// - Every robot link has a collider (Bullet puts servos and limits into the simulation island
 ///   of their link's collider and drops them for links without one); links without shapes get
 ///   a 1 mm sphere that collides with nothing.
-/// - Every joint with limits has a btMultiBodyJointLimitConstraint (active near the limits,
-///   WorldOptions::limit_band). Every moving joint is servoed to its target (SetTargets; mimic
+/// - Every joint with limits has a btMultiBodyJointLimitConstraint (active near the limits:
+///   WorldOptions::limit_band, or torque_limit_band under kTorque). Every moving joint is servoed to its target (SetTargets; mimic
 ///   joints to multiplier·q_master + offset), by one of two actuations (WorldOptions::actuation):
 ///   - kTorque (default): explicit joint torques, no constraint rows. Each physics step, from the
 ///     measured joint state (q_b, q̇_b of every joint b) and the targets (q*_b, q̇*_b):
@@ -34,13 +34,15 @@
 ///     pass per row per step: the costlier peer of kTorque), velocity command
 ///     v* = q̇* + servo_gain·(q* − q)/time_step, impulse per step bounded by effort × time step.
 /// - Every scene object is a btRigidBody (mass from the scene, inertia of its first shape),
-///   standing where the configuration puts it, dynamic but for the table (static_table). A static floor plane lies at z = 0.
+///   standing where the configuration puts it, dynamic but for the table (static_table);
+///   objects at rest sleep (WorldOptions::sleeping). A static floor plane lies at z = 0.
 /// - Shapes: box, sphere, cylinder, capsule as Bullet primitives, STL meshes as the convex hull
 ///   of their vertices (other mesh formats are left out and listed by skipped_shapes()). The
 ///   collision margin is 1 mm (Bullet's default of 4 cm would round the 1 cm fingers).
 /// - Contact: friction 0.8, restitution 0 for every body unless WorldOptions says otherwise;
 ///   rolling and spinning friction 0.01 on the objects. Gravity (0, 0, −9.81) m/s². Fixed
-///   step 1 ms (Step() advances exactly one time_step); 20 solver iterations. The robot does not collide with itself (the controller keeps its links
+///   step 1 ms (Step() advances exactly one time_step); 20 solver iterations. The robot does
+///   not collide with itself (the controller keeps its links
 ///   apart kinematically) nor with the floor (it stands on its planar base, and its arms do
 ///   not reach down there); it collides with every object.
 ///

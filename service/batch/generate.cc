@@ -1,6 +1,7 @@
 #include "service/batch/generate.h"
 
 #include "model/error.h"
+#include "model/json_input.h"
 #include "model/model.h"
 #include "service/movement_request.h"
 #include "service/regression.h"
@@ -23,17 +24,8 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-json ReadJson(const std::string& path, const char* what) {
-  std::ifstream in(path);
-  if (!in) throw InputError(std::string("cannot open ") + what + " '" + path + "'");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  try {
-    return json::parse(ss.str());
-  } catch (const json::parse_error& e) {
-    throw InputError(path + ": malformed JSON: " + e.what());
-  }
-}
+// Regular files only, size-capped, depth and number limits (model/json_input.h).
+json ReadJson(const std::string& path, const char* what) { return LoadJsonFile(path, what); }
 
 void WriteJson(const json& j, const std::string& path) {
   std::ofstream out(path);

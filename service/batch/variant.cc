@@ -1,6 +1,7 @@
 #include "service/batch/variant.h"
 
 #include "model/error.h"
+#include "model/json_input.h"
 
 #include <nlohmann/json.hpp>
 
@@ -79,16 +80,8 @@ Variant ParseVariant(const std::string& spec) {
 }
 
 std::map<std::string, Variant> LoadVariantFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError("cannot open variants file '" + path + "'");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(ss.str());
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(path + ": malformed JSON: " + e.what());
-  }
+  // Regular files only, size-capped, depth and number limits (model/json_input.h).
+  const nlohmann::json j = LoadJsonFile(path, "variants file");
   if (!j.is_object()) throw InputError(path + ": expected an object {name: {\"spec\": ..., \"description\": ...}}");
   std::map<std::string, Variant> out;
   for (auto it = j.begin(); it != j.end(); ++it) {

@@ -112,8 +112,9 @@ json SolveJob(const PortableRequest& pr, const std::string& source, double deadl
       // And 20 ms for the way back (pipe, conversions, DDS) to the client.
       const double left = deadline_in - Seconds(t0, Clock::now()) - around - iteration - 0.02;
       const double limit = std::max(left, 1e-3);
-      s->request.solver.time_limit =
-          s->request.solver.time_limit > 0 ? std::min(s->request.solver.time_limit, limit) : limit;
+      // The movement was built with the request's limit: cut the one its solve uses.
+      s->movement->LimitSolveTime(limit);
+      s->request.solver.time_limit = s->movement->spec().solver.time_limit;
     } else {
       s = BuildSession(r);
     }

@@ -1,6 +1,7 @@
 #include "service/viewer/view_data.h"
 
 #include "model/error.h"
+#include "model/json_input.h"
 #include "model/kinematics.h"
 #include "service/viewer/view_parts.h"
 
@@ -230,10 +231,15 @@ json BuildViewData(const std::string& input, const ViewOptions& options) {
       if (e.is_regular_file() && e.path().extension() == ".json") files.push_back(e.path());
     std::sort(files.begin(), files.end());
     for (const auto& f : files) {
-      std::ifstream in(f);
-      const json j = json::parse(in, nullptr, false);
-      if (!j.is_discarded() && IsRecord(j)) records.push_back(f.string());
-      else if (!j.is_discarded() && IsSolveResult(j) && j.contains("trajectory")) results.push_back(f.string());
+      json j;
+      bool ok = true;
+      try {
+        j = LoadJsonFile(f.string(), "input file");
+      } catch (const InputError&) {
+        ok = false;  // not one of ours: listed below if nothing else is found
+      }
+      if (ok && IsRecord(j)) records.push_back(f.string());
+      else if (ok && IsSolveResult(j) && j.contains("trajectory")) results.push_back(f.string());
       else other.push_back(f.filename().string());
     }
     if (records.size() == 1) {

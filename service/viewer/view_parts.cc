@@ -1,6 +1,7 @@
 #include "service/viewer/view_parts.h"
 
 #include "model/error.h"
+#include "model/json_input.h"
 #include "service/viewer/stl.h"
 #include "solver/movement/robot_description.h"
 
@@ -258,15 +259,8 @@ json Pick(const std::vector<double>& v, const std::vector<int>& rows, int digits
   return out;
 }
 
-json ReadJsonFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError("cannot open '" + path + "'");
-  try {
-    return json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw InputError(path + ": malformed JSON: " + e.what());
-  }
-}
+// Regular files only, size-capped, depth and number limits (model/json_input.h).
+json ReadJsonFile(const std::string& path) { return LoadJsonFile(path, "input file"); }
 
 std::string FixedText(double v, int digits) {
   if (!std::isfinite(v)) return "–";

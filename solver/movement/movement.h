@@ -48,6 +48,7 @@
 #include "solver/optim/movement_problem.h"
 
 #include <map>
+#include <algorithm>
 #include <memory>
 #include <optional>
 #include <string>
@@ -218,6 +219,11 @@ class Movement {
 
   /// Optimises the via-points from the primitive mean and evaluates the result (re-checked).
   MovementResult Solve();
+  /// Cuts the solver's time limit for the next Solve to at most `seconds` (> 0), e.g. to meet a
+  /// server's deadline measured after the movement was built.
+  void LimitSolveTime(double seconds) {
+    spec_.solver.time_limit = spec_.solver.time_limit > 0 ? std::min(spec_.solver.time_limit, seconds) : seconds;
+  }
   /// The re-check of a joint trajectory (8.): the finding whose distance falls furthest below
   /// its requirement (or, if none does, the smallest clearance), and per-group limit margins.
   ClearanceFinding CheckClearance(const Eigen::MatrixXd& Q) const;

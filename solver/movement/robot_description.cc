@@ -1,6 +1,7 @@
 #include "solver/movement/robot_description.h"
 
 #include "model/error.h"
+#include "model/json_input.h"
 
 #include <nlohmann/json.hpp>
 
@@ -58,12 +59,7 @@ const HandDescription* RobotDescription::FindHand(const std::string& hand) const
 }
 
 RobotDescription ParseRobotDescription(const std::string& text, const std::string& source, const std::string& base_dir) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw InputError(source + ": malformed JSON: " + e.what());
-  }
+  const json j = ParseJson(text, source);  // depth, number and duplicate-key limits
   if (!j.is_object()) throw InputError(source + ": expected a JSON object (a robot description)");
   static const std::set<std::string> kKeys{"format",        "name",          "urdf",          "hands",
                                            "head_camera",   "base_joints",   "joint_weights", "locked_joints",

@@ -415,7 +415,7 @@ TEST_F(ViewCli, BadInputExitsTwoNamingTheProblem) {
   };
   expect(d / "missing.json", "no such file or folder");
   Write(d / "broken.json", "{\"name\": ");
-  expect(d / "broken.json", "broken.json: malformed JSON");
+  expect(d / "broken.json", "broken.json: name: malformed JSON");  // ParseJson names where it broke
   expect(ShippedRequest("stack_obstacle"), "expected a motif solve result");
 
   json result = json::parse(Read(result_));

@@ -5,8 +5,10 @@
 
 #include <Eigen/Cholesky>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace motif::opt {
 namespace {
@@ -22,6 +24,31 @@ void CheckTask(const TaskStack& task, int dim, const char* term) {
 const std::vector<std::string>& CostTermNames() {
   static const std::vector<std::string> names{"imitation", "final_target", "collision", "joint_limits", "smoothness"};
   return names;
+}
+
+// ---------------------------------------------------------------- least-squares form
+
+void Roots::Reset(int rows, int P) {
+  count = 0;
+  if (static_cast<int>(index.size()) < rows) index.resize(rows);
+  if (rho.size() < rows) rho.resize(rows);
+  if (D.rows() < rows || D.cols() != P) D.resize(std::max<Eigen::Index>(rows, D.rows()), P);
+}
+
+Eigen::MatrixXd::RowXpr Roots::Add(int k, double rho_k) {
+  index[count] = k;
+  rho[count] = rho_k;
+  return D.row(count++);
+}
+
+double StateTerm::EvaluateRoots(const State&, Eigen::VectorXd*, const Eigen::Ref<const Eigen::MatrixXd>&, Roots&) {
+  throw std::logic_error("cost term '" + name() + "' has no least-squares form");
+}
+
+void TrajectoryTerm::StepRoots(const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
+                               double, const Eigen::Ref<const Eigen::MatrixXd>&,
+                               const Eigen::Ref<const Eigen::MatrixXd>&, Roots&) {
+  throw std::logic_error("cost term '" + name() + "' has no least-squares form");
 }
 
 // ---------------------------------------------------------------- statistics
@@ -68,6 +95,7 @@ void ImitationTerm::Prepare(int T) {
   const int d = stats_.dim();
   mu_.assign(T + 1, Eigen::VectorXd(d));
   precision_.assign(T + 1, Eigen::MatrixXd(d, d));
+  root_.assign(T + 1, Eigen::MatrixXd(d, d));
   d2_.assign(T + 1, 0.0);
   Eigen::MatrixXd sigma(d, d);
   for (int t = 0; t <= T; ++t) {
@@ -77,6 +105,10 @@ void ImitationTerm::Prepare(int T) {
     if (llt.info() != Eigen::Success)
       throw InputError("imitation: covariance at step " + std::to_string(t) + " is not positive definite");
     precision_[t] = llt.solve(Eigen::MatrixXd::Identity(d, d));
+    Eigen::LLT<Eigen::MatrixXd> root(precision_[t]);
+    if (root.info() != Eigen::Success)
+      throw InputError("imitation: precision at step " + std::to_string(t) + " is not positive definite");
+    root_[t] = root.matrixU();
   }
   Pr_.setZero(d);
   prepared_T_ = T;
@@ -92,6 +124,29 @@ double ImitationTerm::Evaluate(const State& s, Eigen::VectorXd* grad) {
   const double d2 = r.dot(Pr_);
   d2_[s.t] = d2;
   if (grad) grad->noalias() += (2.0 * scale) * (residual_.jacobian().transpose() * Pr_);
+  return scale * d2;
+}
+
+double ImitationTerm::EvaluateRoots(const State& s, Eigen::VectorXd* grad, const Eigen::Ref<const Eigen::MatrixXd>& S,
+                                    Roots& roots) {
+  if (s.T != prepared_T_) Prepare(s.T);
+  residual_.Compute(s, mu_[s.t], true);
+  const Eigen::VectorXd& r = residual_.value();
+  const double scale = 1.0 / (s.T + 1);
+  Pr_.noalias() = precision_[s.t] * r;
+  const double d2 = r.dot(Pr_);
+  d2_[s.t] = d2;
+  if (grad) grad->noalias() += (2.0 * scale) * (residual_.jacobian().transpose() * Pr_);
+  const int d = static_cast<int>(r.size());
+  const double root_scale = std::sqrt(scale);
+  JS_.noalias() = residual_.jacobian() * S;
+  roots.Reset(d, static_cast<int>(S.cols()));
+  const Eigen::MatrixXd& U = root_[s.t];
+  for (int i = 0; i < d; ++i) {
+    // Row i of U (upper triangular): columns i … d−1.
+    const double rho = root_scale * U.row(i).tail(d - i).dot(r.tail(d - i));
+    roots.Add(i, rho).noalias() = root_scale * (U.row(i).tail(d - i) * JS_.bottomRows(d - i));
+  }
   return scale * d2;
 }
 
@@ -115,6 +170,22 @@ double FinalTargetTerm::Evaluate(const State& s, Eigen::VectorXd* grad) {
   return r.dot(Pr_);
 }
 
+double FinalTargetTerm::EvaluateRoots(const State& s, Eigen::VectorXd* grad,
+                                      const Eigen::Ref<const Eigen::MatrixXd>& S, Roots& roots) {
+  roots.Reset(static_cast<int>(target_.size()), static_cast<int>(S.cols()));
+  if (s.t != s.T) return 0.0;
+  residual_.Compute(s, target_, true);
+  const Eigen::VectorXd& r = residual_.value();
+  Pr_ = precision_.cwiseProduct(r);
+  if (grad) grad->noalias() += 2.0 * (residual_.jacobian().transpose() * Pr_);
+  JS_.noalias() = residual_.jacobian() * S;
+  for (int i = 0; i < r.size(); ++i) {
+    const double w = std::sqrt(precision_[i]);
+    roots.Add(i, w * r[i]) = w * JS_.row(i);
+  }
+  return r.dot(Pr_);
+}
+
 // ---------------------------------------------------------------- collision
 
 CollisionTerm::CollisionTerm(std::shared_ptr<const CollisionModel> cmodel, std::vector<int> pairs, double margin)
@@ -135,6 +206,29 @@ double CollisionTerm::Evaluate(const State& s, Eigen::VectorXd* grad) {
   return s.dt * H;
 }
 
+double CollisionTerm::EvaluateRoots(const State& s, Eigen::VectorXd* grad, const Eigen::Ref<const Eigen::MatrixXd>& S,
+                                    Roots& roots) {
+  residual_.Compute(s.model, s.data);
+  const double margin = residual_.cutoff();
+  const double sqrt_dt = std::sqrt(s.dt);
+  roots.Reset(residual_.size(), static_cast<int>(S.cols()));
+  if (row_.size() != s.model.nq()) row_.setZero(s.model.nq());
+  double H = 0.0;
+  for (int k = 0; k < residual_.size(); ++k) {
+    const PairDistance& r = residual_.result(k);
+    if (!r.exact || r.distance >= margin) continue;
+    const ScalarActivation h = BarrierOfScaled(r.distance, margin);
+    H += h.value;
+    if (grad) residual_.AddRowTimes(s.model, s.data, k, s.dt * h.d1, *grad);
+    const BarrierRoot root = CubicBarrierRoot(r.distance / margin);
+    // row_ = ∂ρ_k/∂q (built in the zeroed buffer, then cleared again).
+    residual_.AddRowTimes(s.model, s.data, k, sqrt_dt * root.d1 / margin, row_);
+    roots.Add(k, sqrt_dt * root.rho).noalias() = row_.transpose() * S;
+    row_.setZero();
+  }
+  return s.dt * H;
+}
+
 // ---------------------------------------------------------------- joint limits
 
 JointLimitTerm::JointLimitTerm(const Model& model, double margin_fraction)
@@ -144,6 +238,23 @@ JointLimitTerm::JointLimitTerm(const Model& model, double margin_fraction)
 
 double JointLimitTerm::Evaluate(const State& s, Eigen::VectorXd* grad) {
   return s.dt * residual_.Barrier(s.data.q, s.dt, grad);
+}
+
+double JointLimitTerm::EvaluateRoots(const State& s, Eigen::VectorXd* grad, const Eigen::Ref<const Eigen::MatrixXd>& S,
+                                     Roots& roots) {
+  const Eigen::VectorXd& q = s.data.q;
+  const double value = s.dt * residual_.Barrier(q, s.dt, grad);
+  const double sqrt_dt = std::sqrt(s.dt);
+  roots.Reset(2 * residual_.nq(), static_cast<int>(S.cols()));
+  for (int i = 0; i < residual_.nq(); ++i) {
+    const double m = residual_.band(i);
+    if (m == 0.0) continue;
+    const double lo = residual_.lower_depth(q, i), hi = residual_.upper_depth(q, i);
+    // b(s) = s³ = ρ², ρ = s^{3/2}, ∂ρ/∂s = (3/2) s^{1/2}; ∂s_lo/∂q_i = −1/m, ∂s_hi/∂q_i = +1/m.
+    if (lo > 0.0) roots.Add(2 * i, sqrt_dt * lo * std::sqrt(lo)) = (-1.5 * sqrt_dt * std::sqrt(lo) / m) * S.row(i);
+    if (hi > 0.0) roots.Add(2 * i + 1, sqrt_dt * hi * std::sqrt(hi)) = (1.5 * sqrt_dt * std::sqrt(hi) / m) * S.row(i);
+  }
+  return value;
 }
 
 // ---------------------------------------------------------------- smoothness
@@ -167,6 +278,19 @@ double SmoothnessTerm::Evaluate(const Eigen::MatrixXd& Q, double dt, Eigen::Matr
     }
   }
   return c;
+}
+
+void SmoothnessTerm::StepRoots(const Eigen::Ref<const Eigen::VectorXd>& q_t,
+                               const Eigen::Ref<const Eigen::VectorXd>& q_t1, double dt,
+                               const Eigen::Ref<const Eigen::MatrixXd>& S_t,
+                               const Eigen::Ref<const Eigen::MatrixXd>& S_t1, Roots& roots) {
+  if (q_t.size() != w_.size()) throw InputError("smoothness: weights do not match the joint count");
+  roots.Reset(static_cast<int>(w_.size()), static_cast<int>(S_t.cols()));
+  for (int i = 0; i < w_.size(); ++i) {
+    if (w_[i] == 0.0) continue;
+    const double c = std::sqrt(w_[i] / dt);
+    roots.Add(i, c * (q_t1[i] - q_t[i])) = c * (S_t1.row(i) - S_t.row(i));
+  }
 }
 
 double JointLimitMargin(const Model& model, const Eigen::MatrixXd& Q) {

@@ -3,6 +3,8 @@
 #include "model/error.h"
 
 #include <algorithm>
+#include <cmath>
+#include <stdexcept>
 
 namespace motif::opt {
 
@@ -66,7 +68,28 @@ Eigen::MatrixXd MovementProblem::Unflatten(const Eigen::VectorXd& theta) const {
   return m;
 }
 
-double MovementProblem::Run(const Eigen::VectorXd& theta, bool want_state_gradient) {
+bool MovementProblem::has_hessian_model() const {
+  const int nq = setup_.controller->nq();
+  for (const auto& t : setup_.state_terms)
+    if (t.term->num_roots(setup_.controller->model()) < 0) return false;
+  for (const auto& t : setup_.trajectory_terms)
+    if (t.term->num_step_roots(nq) < 0) return false;
+  return true;
+}
+
+void MovementProblem::Accumulate(const Roots& r, double weight, Eigen::Index offset, RootVector* out) {
+  if (r.count == 0 || weight == 0.0) return;
+  B_.selfadjointView<Eigen::Lower>().rankUpdate(r.D.topRows(r.count).transpose(), 2.0 * weight);
+  if (!out) return;
+  const double c = std::sqrt(weight);
+  for (int i = 0; i < r.count; ++i) {
+    (*out->rho)[offset + r.index[i]] = c * r.rho[i];
+    out->J->row(offset + r.index[i]) = c * r.D.row(i);
+  }
+}
+
+double MovementProblem::Run(const Eigen::VectorXd& theta, bool want_state_gradient, bool want_model,
+                            RootVector* roots) {
   const int d = via_point_dim(), K = num_via_points();
   Controller& c = *setup_.controller;
   if (!(have_rollout_ && rollout_theta_.size() == theta.size() && rollout_theta_ == theta)) {
@@ -86,18 +109,60 @@ double MovementProblem::Run(const Eigen::VectorXd& theta, bool want_state_gradie
   }
   std::fill(values_.begin(), values_.end(), 0.0);
   if (gcol_.size() != model.nq()) gcol_.resize(model.nq());
+  // Offsets of the terms' blocks in the root vector (GaussNewtonRoots).
+  std::vector<Eigen::Index> offset;
+  if (roots) {
+    Eigen::Index o = 0;
+    for (const auto& w : setup_.state_terms) {
+      offset.push_back(o);
+      o += static_cast<Eigen::Index>(T + 1) * w.term->num_roots(model);
+    }
+    for (const auto& w : setup_.trajectory_terms) {
+      offset.push_back(o);
+      o += static_cast<Eigen::Index>(T) * w.term->num_step_roots(model.nq());
+    }
+    roots->rho->setZero(o);
+    roots->J->setZero(o, num_variables());
+  }
+  if (want_model) {
+    sens_.Start(c, rollout_, setup_.rows);
+    const int P = num_variables();
+    if (B_.rows() != P || B_.cols() != P) B_.resize(P, P);
+    B_.setZero();
+  }
   for (int t = 0; t <= T; ++t) {
     ForwardKinematics(model, *data_, rollout_.q.col(t));
     const State s{model, *data_, setup_.links, t, T, rollout_.dt};
     for (std::size_t i = 0; i < setup_.state_terms.size(); ++i) {
       const WeightedStateTerm& w = setup_.state_terms[i];
-      if (want_state_gradient) {
+      if (want_model) {
+        gcol_.setZero();
+        values_[i] += w.weight * w.term->EvaluateRoots(s, want_state_gradient ? &gcol_ : nullptr, sens_.S(), roots_);
+        if (want_state_gradient) G_.col(t) += w.weight * gcol_;
+        Accumulate(roots_, w.weight, roots ? offset[i] + static_cast<Eigen::Index>(t) * w.term->num_roots(model) : 0,
+                   roots);
+      } else if (want_state_gradient) {
         gcol_.setZero();
         values_[i] += w.weight * w.term->Evaluate(s, &gcol_);
         G_.col(t) += w.weight * gcol_;
       } else {
         values_[i] += w.weight * w.term->Evaluate(s, nullptr);
       }
+    }
+    if (!want_model) continue;
+    // Step roots of t−1 → t (S_prev_ = S_{t−1}), then S_t → S_{t+1}.
+    if (t > 0)
+      for (std::size_t i = 0; i < setup_.trajectory_terms.size(); ++i) {
+        const WeightedTrajectoryTerm& w = setup_.trajectory_terms[i];
+        w.term->StepRoots(rollout_.q.col(t - 1), rollout_.q.col(t), rollout_.dt, S_prev_, sens_.S(), roots_);
+        const std::size_t slot = setup_.state_terms.size() + i;
+        Accumulate(roots_, w.weight,
+                   roots ? offset[slot] + static_cast<Eigen::Index>(t - 1) * w.term->num_step_roots(model.nq()) : 0,
+                   roots);
+      }
+    if (t < T) {
+      S_prev_ = sens_.S();
+      sens_.Step(c, rollout_, *data_, setup_.links, setup_.sensitivity);
     }
   }
   for (std::size_t i = 0; i < setup_.trajectory_terms.size(); ++i) {
@@ -140,6 +205,31 @@ double MovementProblem::DoEvaluate(const Eigen::VectorXd& theta, Eigen::VectorXd
     (*grad)[i] = (fp - fm) / (2 * setup_.fd_step);
   }
   return Run(theta, false);
+}
+
+double MovementProblem::DoEvaluateWithModel(const Eigen::VectorXd& theta, Eigen::VectorXd& grad, Eigen::MatrixXd& B) {
+  const int d = via_point_dim(), K = num_via_points();
+  if (setup_.gradient == GradientMode::kAdjoint) {
+    const double f = Run(theta, true, true);
+    setup_.adjoint(*setup_.controller, rollout_, G_, &dtargets_);
+    for (int k = 0; k < K; ++k)
+      for (int j = 0; j < d; ++j) grad[k * d + j] = dtargets_(setup_.rows[j], k);
+    B = B_.selfadjointView<Eigen::Lower>();
+    return f;
+  }
+  DoEvaluate(theta, &grad);  // central differences, then the model at θ
+  const double f = Run(theta, false, true);
+  B = B_.selfadjointView<Eigen::Lower>();
+  return f;
+}
+
+void MovementProblem::GaussNewtonRoots(const Eigen::VectorXd& theta, Eigen::VectorXd& rho, Eigen::MatrixXd& J_rho) {
+  if (!has_hessian_model())
+    throw std::logic_error("movement problem '" + setup_.name + "': a term has no least-squares form");
+  if (theta.size() != num_variables() || !theta.allFinite())
+    throw InputError("movement problem '" + setup_.name + "': bad via-point vector");
+  RootVector out{&rho, &J_rho};
+  Run(theta, false, true, &out);
 }
 
 MovementEvaluation MovementProblem::EvaluateDetailed(const Eigen::VectorXd& theta) {

@@ -13,6 +13,13 @@
 /// kFiniteDifference is central differences over θ (2·K·d rollouts), a named, slower variant
 /// for checking and for backends that need it, never used silently.
 ///
+/// Second-order model (Problem::EvaluateWithModel): the Gauss–Newton Hessian B = 2 J_ρᵀ J_ρ of
+/// the weighted cost terms' sum-of-squares roots (costs.h, Roots: the imitation residuals
+/// U_t (x_t − μ_t), the collision and joint-limit barrier roots, the final target, smoothness),
+/// with J_ρ from the forward sensitivities S_t = ∂q_t/∂θ of the rollout (gauss_newton.h), built
+/// in the same pass over the states as the cost terms and their state gradients. Available when
+/// every term has a least-squares form (has_hessian_model()).
+///
 /// The rollout of the last evaluated θ is kept: a gradient asked at the θ of the previous
 /// value evaluation (what a line search and Ipopt do) reuses it and runs only the cost terms
 /// and the reverse pass. After the first evaluation, evaluations allocate nothing
@@ -20,6 +27,7 @@
 #include "model/kinematics.h"
 #include "solver/controller.h"
 #include "solver/optim/costs.h"
+#include "solver/optim/gauss_newton.h"
 #include "solver/optim/problem.h"
 #include "solver/rollout.h"
 
@@ -65,6 +73,9 @@ struct MovementSetup {
   GradientMode gradient = GradientMode::kAdjoint;
   RolloutAdjoint adjoint;                 ///< required for kAdjoint
   double fd_step = 1e-6;                  ///< central-difference step for kFiniteDifference
+  /// Sensitivities of the Gauss–Newton model (gauss_newton.h): the recorded Jacobians (fast,
+  /// the default) or exact (about 2P rollouts more; for tests).
+  SensitivityMode sensitivity = SensitivityMode::kRecordedJacobians;
 };
 
 /// Per-term values and trajectory summaries at one θ.
@@ -85,6 +96,15 @@ class MovementProblem final : public Problem {
   Eigen::VectorXd lower_bounds() const override { return Flatten(setup_.lower); }
   Eigen::VectorXd upper_bounds() const override { return Flatten(setup_.upper); }
   std::vector<std::pair<std::string, double>> Breakdown(const Eigen::VectorXd& theta) override;
+  /// True when every weighted term has a least-squares form.
+  bool has_hessian_model() const override;
+
+  /// The stacked, weighted root vector ρ(θ) of the Gauss–Newton model (√w times every root of
+  /// every term: state term i's root k of state t at offset_i + t·n_i + k, then the trajectory
+  /// terms' step roots likewise), so that Σ ρ² is the total cost, and its Jacobian J_ρ = ∂ρ/∂θ
+  /// from the forward sensitivities (what B = 2 J_ρᵀ J_ρ is built from). For tests and
+  /// diagnosis; throws std::logic_error without has_hessian_model().
+  void GaussNewtonRoots(const Eigen::VectorXd& theta, Eigen::VectorXd& rho, Eigen::MatrixXd& J_rho);
 
   int num_via_points() const { return static_cast<int>(setup_.initial.cols()); }
   int via_point_dim() const { return static_cast<int>(setup_.rows.size()); }
@@ -104,11 +124,19 @@ class MovementProblem final : public Problem {
 
  protected:
   double DoEvaluate(const Eigen::VectorXd& theta, Eigen::VectorXd* grad) override;
+  double DoEvaluateWithModel(const Eigen::VectorXd& theta, Eigen::VectorXd& grad, Eigen::MatrixXd& B) override;
 
  private:
+  struct RootVector {  // GaussNewtonRoots' output while Run fills it
+    Eigen::VectorXd* rho;
+    Eigen::MatrixXd* J;
+  };
   // Sets θ into the controller, rolls out into rollout_, returns the weighted total and fills
-  // terms_ (and G_ when want_state_gradient).
-  double Run(const Eigen::VectorXd& theta, bool want_state_gradient);
+  // terms_ (and G_ when want_state_gradient; B_ (lower triangle) when want_model; the root
+  // vector when roots is non-null).
+  double Run(const Eigen::VectorXd& theta, bool want_state_gradient, bool want_model = false,
+             RootVector* roots = nullptr);
+  void Accumulate(const Roots& r, double weight, Eigen::Index offset, RootVector* out);
 
   MovementSetup setup_;
   Eigen::MatrixXd targets_;   // m × K, the controller's full via-point targets
@@ -123,6 +151,9 @@ class MovementProblem final : public Problem {
   std::unique_ptr<Data> data_;
   Eigen::VectorXd gcol_;
   Eigen::VectorXd th_;        // finite differences
+  RolloutSensitivity sens_;   // Gauss–Newton model
+  Roots roots_;
+  Eigen::MatrixXd B_, S_prev_;
 };
 
 }  // namespace motif::opt

@@ -14,6 +14,12 @@
 ///
 /// Gradient convention: Evaluate writes ∇f(x) into *grad (resized to n); it is the one place
 /// that overwrites, because it is the problem's result. Cost terms below it add (residual.h).
+///
+/// Second-order model (optional): a problem may also provide a symmetric positive
+/// semi-definite model B(x) ≈ ∇²f(x), for example the Gauss–Newton Hessian of a sum of squares
+/// (gauss_newton.h). Backends that use it (Ipopt with an exact Hessian, the Levenberg–Marquardt
+/// backend) ask for it with EvaluateWithModel, which also returns f and ∇f and counts as one
+/// evaluation with gradient.
 #include <Eigen/Core>
 
 #include <stdexcept>
@@ -42,19 +48,32 @@ class Problem {
   /// f(x); if grad is non-null also ∇f(x) (resized to n).
   double Evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad);
 
+  /// True if the problem provides a second-order model (EvaluateWithModel).
+  virtual bool has_hessian_model() const { return false; }
+  /// f(x), ∇f(x) (into *grad, resized to n) and the model B(x) (into *B, n × n, symmetric, both
+  /// triangles filled). Checked like Evaluate (InputError for bad x, NonFiniteCost for a
+  /// non-finite f, ∇f or B); counts one evaluation, one gradient and one model evaluation.
+  /// Throws std::logic_error if the problem has no model.
+  double EvaluateWithModel(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Eigen::MatrixXd* B);
+
   /// Named parts of the cost at x (for reports); default: {"total", f(x)}.
   virtual std::vector<std::pair<std::string, double>> Breakdown(const Eigen::VectorXd& x);
 
   int evaluations() const { return evaluations_; }
   int gradient_evaluations() const { return gradient_evaluations_; }
-  void ResetCounters() { evaluations_ = gradient_evaluations_ = 0; }
+  int model_evaluations() const { return model_evaluations_; }
+  void ResetCounters() { evaluations_ = gradient_evaluations_ = model_evaluations_ = 0; }
 
  protected:
   virtual double DoEvaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad) = 0;
+  /// Called with grad and B sized n and n × n. Default: throws std::logic_error.
+  virtual double DoEvaluateWithModel(const Eigen::VectorXd& x, Eigen::VectorXd& grad, Eigen::MatrixXd& B);
 
  private:
+  void CheckX(const Eigen::VectorXd& x) const;
   int evaluations_ = 0;
   int gradient_evaluations_ = 0;
+  int model_evaluations_ = 0;
 };
 
 }  // namespace motif::opt

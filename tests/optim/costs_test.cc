@@ -260,6 +260,183 @@ TEST_P(EveryTerm, GradientMatchesCentralDifferences) {
 INSTANTIATE_TEST_SUITE_P(All, EveryTerm, ::testing::ValuesIn(AllTermNames()),
                          [](const auto& param_info) { return param_info.param; });
 
+// ---------------------------------------------------------------- least-squares forms
+
+// Every term's Gauss–Newton roots (Roots, costs.h): Σ ρ² equals the term's value, the gradient
+// is the one of Evaluate, and ∂ρ/∂q (asked with S = I) matches central differences of the
+// root vector. State terms at one state; smoothness on one step (S_t = [I 0], S_t+1 = [0 I]).
+struct RootsCase {
+  // Root vector (fixed size) and, if D is non-null, its Jacobian; returns the term's value.
+  std::function<double(const Eigen::VectorXd& x, Eigen::VectorXd& rho, Eigen::MatrixXd* D)> f;
+  std::function<double(const Eigen::VectorXd& x)> value;  // Evaluate of the term
+  std::function<bool(std::mt19937& rng, Eigen::VectorXd& x)> sample;
+  double h = 1e-6, tol = 1e-6;
+};
+
+RootsCase MakeRootsCase(const std::string& name) {
+  Fixture& f = SharedFixture();
+  const Model& model = f.model;
+  const LinkedObjects* links = &f.links;
+  std::mt19937 stats_rng(11);
+  auto state_case = [&model, links](std::shared_ptr<StateTerm> term, int t, int T) {
+    auto data = std::make_shared<Data>(model);
+    auto roots = std::make_shared<Roots>();
+    RootsCase c;
+    c.f = [&model, links, term, data, roots, t, T](const Eigen::VectorXd& q, Eigen::VectorXd& rho,
+                                                    Eigen::MatrixXd* D) {
+      ForwardKinematics(model, *data, q);
+      const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(model.nq(), model.nq());
+      Eigen::VectorXd g = Eigen::VectorXd::Zero(model.nq()), g_ref = g;
+      const State s{model, *data, links, t, T, 0.01};
+      const double v = term->EvaluateRoots(s, &g, I, *roots);
+      term->Evaluate(s, &g_ref);
+      EXPECT_LT((g - g_ref).cwiseAbs().maxCoeff(), 1e-12 * (1 + g_ref.cwiseAbs().maxCoeff())) << term->name();
+      const int n = term->num_roots(model);
+      rho.setZero(n);
+      if (D) D->setZero(n, model.nq());
+      for (int i = 0; i < roots->count; ++i) {
+        rho[roots->index[i]] = roots->rho[i];
+        if (D) D->row(roots->index[i]) = roots->D.row(i);
+      }
+      return v;
+    };
+    c.value = [&model, links, term, data, t, T](const Eigen::VectorXd& q) {
+      ForwardKinematics(model, *data, q);
+      return term->Evaluate(State{model, *data, links, t, T, 0.01}, nullptr);
+    };
+    return c;
+  };
+  auto near_start = [&f](double spread) {
+    return [&f, spread](std::mt19937& rng, Eigen::VectorXd& q) {
+      q = RandomNear(f.model, f.q0, spread, rng);
+      return true;
+    };
+  };
+  RootsCase c;
+  if (name == "imitation" || name == "imitation_polar") {
+    const bool polar = name == "imitation_polar";
+    std::shared_ptr<const Task> task;
+    TaskStatistics st = SomeStatistics(polar ? 2 : 3, stats_rng);
+    if (polar) {
+      task = std::make_shared<PolarTask>("L1_axis_in_L2", BodyRef::Linked(0), BodyRef::Linked(1), Vec3::UnitZ());
+      st.mean.col(0).array() += 0.6;
+      st.wrap = {false, true};
+    } else {
+      task = std::make_shared<PositionTask>("L1_in_L2", BodyRef::Linked(0), BodyRef::Linked(1), BodyRef::Linked(1));
+    }
+    c = state_case(std::make_shared<ImitationTerm>(TaskStack({task}), st), 7, 30);
+    c.sample = [&f, task, polar](std::mt19937& rng, Eigen::VectorXd& q) {
+      q = RandomNear(f.model, f.q0, 0.4, rng);
+      if (!polar) return true;
+      Data d(f.model);
+      ForwardKinematics(f.model, d, q);
+      Eigen::VectorXd x(2);
+      task->Value(f.model, d, &f.links, x);
+      return x[0] >= 0.1;
+    };
+    c.tol = polar ? 1e-5 : 1e-6;
+  } else if (name == "final_target") {
+    auto task = std::make_shared<PositionTask>("L1_in_L2", BodyRef::Linked(0), BodyRef::Linked(1), BodyRef::Linked(1));
+    c = state_case(std::make_shared<FinalTargetTerm>(TaskStack({task}), Eigen::Vector3d(0, 0, 0.12),
+                                                     Eigen::Vector3d(0.01, 0.01, 0.005)),
+                   30, 30);
+    c.sample = near_start(0.3);
+  } else if (name == "collision") {
+    auto cmodel = std::make_shared<CollisionModel>(f.model);
+    std::vector<int> all(cmodel->num_pairs());
+    for (int i = 0; i < cmodel->num_pairs(); ++i) all[i] = i;
+    c = state_case(std::make_shared<CollisionTerm>(cmodel, all, 0.15), 3, 30);
+    c.sample = [&f, cmodel, value = c.value](std::mt19937& rng, Eigen::VectorXd& q) {
+      q = RandomNear(f.model, f.q0, 0.4, rng);
+      Data d(f.model);
+      ForwardKinematics(f.model, d, q);
+      CollisionData cd(*cmodel);
+      return MinimumDistance(*cmodel, d, cd) >= 0.005 && value(q) > 0;
+    };
+    c.h = 1e-5;
+    c.tol = 1e-4;
+  } else if (name == "joint_limits") {
+    c = state_case(std::make_shared<JointLimitTerm>(model, 0.2), 0, 10);
+    c.sample = [&f](std::mt19937& rng, Eigen::VectorXd& q) {
+      q = NearLimits(f.model, f.q0, 0.2, rng);
+      return true;
+    };
+  } else if (name == "smoothness") {
+    const int nq = 6;
+    Eigen::VectorXd w(nq);
+    w << 1, 2, 0.5, 1, 0, 3;
+    auto term = std::make_shared<SmoothnessTerm>(w);
+    auto roots = std::make_shared<Roots>();
+    c.f = [term, roots, nq](const Eigen::VectorXd& x, Eigen::VectorXd& rho, Eigen::MatrixXd* D) {
+      Eigen::MatrixXd S0 = Eigen::MatrixXd::Zero(nq, 2 * nq), S1 = S0;
+      S0.leftCols(nq).setIdentity();
+      S1.rightCols(nq).setIdentity();
+      term->StepRoots(x.head(nq), x.tail(nq), 0.02, S0, S1, *roots);
+      rho.setZero(term->num_step_roots(nq));
+      if (D) D->setZero(nq, 2 * nq);
+      for (int i = 0; i < roots->count; ++i) {
+        rho[roots->index[i]] = roots->rho[i];
+        if (D) D->row(roots->index[i]) = roots->D.row(i);
+      }
+      const Eigen::MatrixXd Q = Eigen::Map<const Eigen::MatrixXd>(x.data(), nq, 2);
+      return term->Evaluate(Q, 0.02, nullptr);
+    };
+    c.value = [term, nq](const Eigen::VectorXd& x) {
+      return term->Evaluate(Eigen::Map<const Eigen::MatrixXd>(x.data(), nq, 2), 0.02, nullptr);
+    };
+    c.sample = [nq](std::mt19937& rng, Eigen::VectorXd& x) {
+      std::uniform_real_distribution<double> u(-1, 1);
+      x.resize(2 * nq);
+      for (int i = 0; i < x.size(); ++i) x[i] = u(rng);
+      return true;
+    };
+  } else {
+    ADD_FAILURE() << "no least-squares case for term '" << name << "'";
+  }
+  return c;
+}
+
+std::vector<std::string> LeastSquaresTermNames() {
+  std::vector<std::string> n = CostTermNames();
+  n.push_back("imitation_polar");
+  return n;
+}
+
+class EveryLeastSquaresTerm : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(EveryLeastSquaresTerm, RootsGiveTheValueAndMatchCentralDifferences) {
+  const RootsCase c = MakeRootsCase(GetParam());
+  ASSERT_TRUE(c.f && c.sample);
+  std::mt19937 rng(103);
+  int checked = 0;
+  for (int trial = 0; trial < 40 && checked < 4; ++trial) {
+    Eigen::VectorXd x;
+    if (!c.sample(rng, x)) continue;
+    Eigen::VectorXd rho, rp, rm;
+    Eigen::MatrixXd D;
+    const double v = c.f(x, rho, &D);
+    EXPECT_EQ(v, c.value(x));
+    EXPECT_NEAR(rho.squaredNorm(), v, 1e-12 * std::max(1.0, v)) << GetParam() << " trial " << trial;
+    Eigen::MatrixXd fd(rho.size(), x.size());
+    for (int i = 0; i < x.size(); ++i) {
+      Eigen::VectorXd xp = x, xm = x;
+      xp[i] += c.h;
+      xm[i] -= c.h;
+      c.f(xp, rp, nullptr);
+      c.f(xm, rm, nullptr);
+      fd.col(i) = (rp - rm) / (2 * c.h);
+    }
+    const double err = (D - fd).cwiseAbs().maxCoeff() / (1e-8 + fd.cwiseAbs().maxCoeff());
+    EXPECT_LT(err, c.tol) << GetParam() << " trial " << trial;
+    EXPECT_GT(v, 0.0) << GetParam() << " inactive at trial " << trial;
+    ++checked;
+  }
+  EXPECT_GE(checked, 3) << GetParam();
+}
+
+INSTANTIATE_TEST_SUITE_P(All, EveryLeastSquaresTerm, ::testing::ValuesIn(LeastSquaresTermNames()),
+                         [](const auto& param_info) { return param_info.param; });
+
 TEST(CostTerms, FinalTargetOnlyAtTheEndAndJointLimitsZeroMidRange) {
   Fixture f;
   std::mt19937 rng(13);

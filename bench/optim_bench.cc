@@ -9,6 +9,13 @@
 //                                   evaluation (what Ipopt and a line search ask): the kept
 //                                   rollout is reused; counter over_rollout
 //   CostValue/stack_obstacle        one cost evaluation at a new point (rollout + cost terms)
+//   GaussNewton/stack_obstacle      one cost+gradient+Gauss–Newton Hessian evaluation at a new
+//                                   point (Problem::EvaluateWithModel); counters over_rollout
+//                                   (its time / a rollout's) and hessian_over_rollout (its time
+//                                   minus a cost+gradient evaluation's, / a rollout's: what the
+//                                   Hessian adds)
+//   Solve/ipopt-lbfgs/stack_obstacle  Ipopt with its limited-memory Hessian (the variant a
+//                                   request gets with hessian_approximation limited-memory)
 // Points alternate between the primitive mean and a nearby θ, so no evaluation is served from
 // the problem's kept rollout unless the benchmark says so. Solve/ reports solve_over_rollout.
 #include "service/movement_request.h"
@@ -17,6 +24,7 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <map>
 #include <memory>
 
 namespace motif {
@@ -39,11 +47,12 @@ double RolloutSeconds(MovementSession& s, int reps) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps;
 }
 
-void BM_Solve(benchmark::State& state, std::string backend) {
+void BM_Solve(benchmark::State& state, std::string backend, std::map<std::string, std::string> extra) {
   auto s = Session(backend);
   const double rollout = RolloutSeconds(*s, 10);
   const Eigen::VectorXd x0 = s->problem->initial();
   opt::SolverOptions o = s->request.solver;
+  for (const auto& [k, v] : extra) o.extra[k] = v;
   o.record_history = false;
   double cost = 0, iterations = 0, evaluations = 0, converged = 0, seconds = 0;
   for (auto _ : state) {
@@ -133,16 +142,41 @@ void BM_CostValue(benchmark::State& state) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps / rollout;
 }
 
+void BM_GaussNewton(benchmark::State& state) {
+  auto s = Session();
+  const Eigen::VectorXd theta[2] = {s->problem->initial(), Nearby(s->problem->initial())};
+  Eigen::VectorXd g;
+  Eigen::MatrixXd B;
+  int k = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(s->problem->EvaluateWithModel(theta[++k & 1], &g, &B));
+  const int reps = 20;
+  const double rollout = RolloutSeconds(*s, reps);
+  auto t0 = std::chrono::steady_clock::now();
+  for (int r = 0; r < reps; ++r) s->problem->EvaluateWithModel(theta[++k & 1], &g, &B);
+  const double model = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps;
+  t0 = std::chrono::steady_clock::now();
+  for (int r = 0; r < reps; ++r) s->problem->Evaluate(theta[++k & 1], &g);
+  const double gradient = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps;
+  state.counters["over_rollout"] = model / rollout;
+  state.counters["hessian_over_rollout"] = (model - gradient) / rollout;
+}
+
 const int kRegistered = [] {
   for (const std::string& b : opt::BackendNames())
-    benchmark::RegisterBenchmark(("Solve/" + b + "/stack_obstacle").c_str(), BM_Solve, b)
+    benchmark::RegisterBenchmark(("Solve/" + b + "/stack_obstacle").c_str(), BM_Solve, b,
+                                 std::map<std::string, std::string>{})
         ->Unit(benchmark::kMillisecond)
         ->Iterations(3);
+  benchmark::RegisterBenchmark("Solve/ipopt-lbfgs/stack_obstacle", BM_Solve, std::string("ipopt"),
+                               std::map<std::string, std::string>{{"hessian_approximation", "limited-memory"}})
+      ->Unit(benchmark::kMillisecond)
+      ->Iterations(3);
   benchmark::RegisterBenchmark("Rollout/stack_obstacle", BM_Rollout)->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("Gradient/stack_obstacle", BM_Gradient)->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("GradientAfterValue/stack_obstacle", BM_GradientAfterValue)
       ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("CostValue/stack_obstacle", BM_CostValue)->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("GaussNewton/stack_obstacle", BM_GaussNewton)->Unit(benchmark::kMillisecond);
   return 0;
 }();
 

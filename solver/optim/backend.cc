@@ -32,7 +32,7 @@ const char* SolveStatusName(SolveStatus status) {
 }
 
 const std::vector<std::string>& BackendNames() {
-  static const std::vector<std::string> names{"ipopt", "slsqp", "mma", "lbfgs", "bobyqa", "cobyla"};
+  static const std::vector<std::string> names{"ipopt", "slsqp", "mma", "lbfgs", "bobyqa", "cobyla", "lm"};
   return names;
 }
 
@@ -71,6 +71,7 @@ struct OptionRule {
   const char* choices;    // "a|b|c" for kChoice
 };
 constexpr OptionRule kIpoptOptions[] = {
+    {"hessian_approximation", OptionType::kChoice, 0, 0, false, "exact|limited-memory"},
     {"limited_memory_max_history", OptionType::kInteger, 1, 500, false, nullptr},
     {"limited_memory_update_type", OptionType::kChoice, 0, 0, false, "bfgs|sr1"},
     {"limited_memory_initialization", OptionType::kChoice, 0, 0, false, "scalar1|scalar2|constant"},
@@ -92,6 +93,9 @@ constexpr OptionRule kNloptOptions[] = {
     {"ftol_abs", OptionType::kNumber, 0, 1e3, false, nullptr},
     {"initial_step", OptionType::kNumber, 0, 1e3, true, nullptr},
 };
+constexpr OptionRule kLmOptions[] = {
+    {"initial_damping", OptionType::kNumber, 0, 1e6, true, nullptr},
+};
 struct Refusal {
   const char* name;
   const char* why;
@@ -111,6 +115,10 @@ constexpr Refusal kNloptRefused[] = {
     {"maxtime", "it overrides the request's time limit (solver.time_limit)"},
     {"ftol_rel", "it overrides the request's tolerance (solver.tolerance)"},
     {"stopval", "it overrides the request's convergence test"},
+};
+constexpr Refusal kLmRefused[] = {
+    {"max_iter", "it overrides the request's iteration limit (solver.max_iterations)"},
+    {"tol", "it overrides the request's tolerance (solver.tolerance)"},
 };
 
 bool ParseInteger(const std::string& text, long& v) {
@@ -189,6 +197,8 @@ void ValidateSolverOptions(const SolverOptions& options) {
   for (const auto& [key, value] : options.extra) {
     if (name == "ipopt")
       CheckExtra(name, key, value, kIpoptOptions, kIpoptRefused);
+    else if (name == "lm")
+      CheckExtra(name, key, value, kLmOptions, kLmRefused);
     else
       CheckExtra(name, key, value, kNloptOptions, kNloptRefused);
   }
@@ -214,7 +224,9 @@ SolveResult Solve(Problem& problem, const Eigen::VectorXd& x0, const SolverOptio
   SolverOptions o = options;
   o.name = name;
   problem.ResetCounters();
-  SolveResult r = name == "ipopt" ? SolveIpopt(problem, x_start, o) : SolveNlopt(problem, x_start, o);
+  SolveResult r = name == "ipopt" ? SolveIpopt(problem, x_start, o)
+                  : name == "lm"  ? SolveLevenbergMarquardt(problem, x_start, o)
+                                  : SolveNlopt(problem, x_start, o);
   r.solver = name;
   r.evaluations = problem.evaluations();
   r.gradient_evaluations = problem.gradient_evaluations();

@@ -3,12 +3,25 @@
 /// every backend.
 ///
 /// Backends (names for --solver and the request's solver.name):
-///   ipopt   Ipopt 3.11, interior point, limited-memory (L-BFGS) Hessian, MUMPS
+///   ipopt   Ipopt 3.11, interior point, MUMPS; the problem's second-order model as its exact
+///           Hessian when the problem has one (the movement problem's Gauss–Newton Hessian,
+///           gauss_newton.h), else its limited-memory (L-BFGS) Hessian; option
+///           hessian_approximation limited-memory asks for L-BFGS on any problem
 ///   slsqp   NLopt LD_SLSQP   (gradient-based, sequential quadratic programming)
 ///   mma     NLopt LD_MMA     (gradient-based, method of moving asymptotes)
 ///   lbfgs   NLopt LD_LBFGS   (gradient-based, bound-constrained L-BFGS)
 ///   bobyqa  NLopt LN_BOBYQA  (derivative-free baseline, quadratic models)
 ///   cobyla  NLopt LN_COBYLA  (derivative-free baseline, linear models)
+///   lm      Levenberg–Marquardt on the problem's second-order model (lm_backend.cc): per
+///           iteration one evaluation of f, ∇f and B; the step solves
+///           (B_FF + μ diag(B_FF)) p_F = −g_F over the free variables F (those not held at a
+///           bound by a gradient pointing outwards), is projected into the bounds, and is
+///           accepted when f decreases; μ follows Nielsen's rule (÷ at most 3 after a good step,
+///           × 2, 4, 8 … after a rejected one). Converged when the projected gradient is zero,
+///           the model's predicted decrease or an accepted step's actual decrease is below
+///           tolerance·|f|, or the step is below 1e-12 relative. Problems without a model get a
+///           damped BFGS model instead (a quasi-Newton trust-region-like method).
+///           max_iterations counts evaluations.
 /// The NLopt names LD_SLSQP, LD_MMA, ... are accepted as aliases.
 ///
 /// Statuses: converged (the backend's own convergence test passed), iteration limit, time
@@ -46,6 +59,14 @@
 ///          acceptable_iter             integer [0, 1000]
 ///          print_level                 integer [0, 12] (Ipopt's iteration lines on stdout: the
 ///                                      DDS worker reads them as progress)
+///          hessian_approximation       exact | limited-memory (default: exact when the problem
+///                                      has a second-order model)
+///   Defaults set unless the request sets them (this problem class has bounds only, no
+///   constraints): max_soc 0 (a second-order correction needs constraints; 3.11 still tries
+///   them, costing cost evaluations), mumps_mem_percent 5 (MUMPS's reserve), and with the exact
+///   Hessian mu_strategy adaptive (measurements in ipopt_backend.cc).
+///   lm     initial_damping             number (0, 1e6]: μ₀ relative to the largest diagonal
+///                                      entry of the model (default 1e-3)
 ///   slsqp, mma, lbfgs, bobyqa, cobyla (NLopt)
 ///          xtol_rel                    number [0, 1]
 ///          xtol_abs                    number [0, 1e3]
@@ -121,5 +142,6 @@ SolveResult Solve(Problem& problem, const Eigen::VectorXd& x0, const SolverOptio
 // Backend entry points (used by Solve; options validated and canonical, x0 checked).
 SolveResult SolveIpopt(Problem& problem, const Eigen::VectorXd& x0, const SolverOptions& options);
 SolveResult SolveNlopt(Problem& problem, const Eigen::VectorXd& x0, const SolverOptions& options);
+SolveResult SolveLevenbergMarquardt(Problem& problem, const Eigen::VectorXd& x0, const SolverOptions& options);
 
 }  // namespace motif::opt

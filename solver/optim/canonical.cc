@@ -10,8 +10,23 @@ class RosenbrockProblem final : public Problem {
   int num_variables() const override { return n_; }
   Eigen::VectorXd lower_bounds() const override { return Eigen::VectorXd::Constant(n_, -2.0); }
   Eigen::VectorXd upper_bounds() const override { return Eigen::VectorXd::Constant(n_, 2.0); }
+  bool has_hessian_model() const override { return true; }
 
  protected:
+  // Gauss–Newton model of the sum of squares a_i² + b_i², a_i = 10 (x_{i+1} − x_i²),
+  // b_i = 1 − x_i: B = 2 Σ (∇a_i ∇a_iᵀ + ∇b_i ∇b_iᵀ).
+  double DoEvaluateWithModel(const Eigen::VectorXd& x, Eigen::VectorXd& grad, Eigen::MatrixXd& B) override {
+    const double f = DoEvaluate(x, &grad);
+    B.setZero();
+    for (int i = 0; i + 1 < n_; ++i) {
+      const double da_i = -20.0 * x[i], da_j = 10.0;
+      B(i, i) += 2.0 * (da_i * da_i + 1.0);
+      B(i, i + 1) += 2.0 * da_i * da_j;
+      B(i + 1, i) += 2.0 * da_i * da_j;
+      B(i + 1, i + 1) += 2.0 * da_j * da_j;
+    }
+    return f;
+  }
   double DoEvaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad) override {
     double f = 0.0;
     if (grad) grad->setZero();
@@ -37,8 +52,13 @@ class QuadraticProblem final : public Problem {
   int num_variables() const override { return static_cast<int>(c_.size()); }
   Eigen::VectorXd lower_bounds() const override { return Eigen::VectorXd::Constant(c_.size(), -1.0); }
   Eigen::VectorXd upper_bounds() const override { return Eigen::VectorXd::Constant(c_.size(), 1.0); }
+  bool has_hessian_model() const override { return true; }
 
  protected:
+  double DoEvaluateWithModel(const Eigen::VectorXd& x, Eigen::VectorXd& grad, Eigen::MatrixXd& B) override {
+    B = (2.0 * w_).asDiagonal();  // exact
+    return DoEvaluate(x, &grad);
+  }
   double DoEvaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad) override {
     const Eigen::VectorXd d = x - c_;
     if (grad) *grad = 2.0 * w_.cwiseProduct(d);

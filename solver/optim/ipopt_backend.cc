@@ -1,6 +1,8 @@
-// Ipopt adapter: translates Problem to Ipopt's TNLP (bounds only, no constraints,
-// limited-memory Hessian) and Ipopt's outcome to SolveResult. Adds nothing to the problem.
-// One process-wide lock serialises every Ipopt solve (backend.h, "Solving in parallel").
+// Ipopt adapter: translates Problem to Ipopt's TNLP (bounds only, no constraints; the
+// problem's second-order model as Ipopt's exact Hessian when it has one, else Ipopt's
+// limited-memory quasi-Newton Hessian) and Ipopt's outcome to SolveResult. Adds nothing to the
+// problem. One process-wide lock serialises every Ipopt solve (backend.h, "Solving in
+// parallel").
 #include "solver/optim/backend.h"
 
 #include "model/error.h"
@@ -13,6 +15,8 @@
 #include <cstdlib>
 #include <exception>
 #include <mutex>
+#include <utility>
+#include <vector>
 
 namespace motif::opt {
 namespace {
@@ -22,8 +26,12 @@ using Ipopt::Number;
 
 class Adapter : public Ipopt::TNLP {
  public:
-  Adapter(Problem& problem, const Eigen::VectorXd& x0, const SolverOptions& options)
-      : problem_(problem), x0_(x0), options_(options), start_(std::chrono::steady_clock::now()) {
+  Adapter(Problem& problem, const Eigen::VectorXd& x0, const SolverOptions& options, bool exact_hessian)
+      : problem_(problem),
+        x0_(x0),
+        options_(options),
+        exact_hessian_(exact_hessian),
+        start_(std::chrono::steady_clock::now()) {
     best_x_ = x0;
   }
 
@@ -31,7 +39,7 @@ class Adapter : public Ipopt::TNLP {
     n = problem_.num_variables();
     m = 0;
     nnz_jac_g = 0;
-    nnz_h_lag = 0;
+    nnz_h_lag = exact_hessian_ ? n * (n + 1) / 2 : 0;
     style = C_STYLE;
     return true;
   }
@@ -69,13 +77,32 @@ class Adapter : public Ipopt::TNLP {
   bool eval_grad_f(Index n, const Number* x, bool, Number* grad_f) override {
     return Guard([&] {
       const Eigen::Map<const Eigen::VectorXd> xv(x, n);
-      if (!(have_g_ && xv == g_x_)) {
-        g_x_ = xv;
-        const double f = problem_.Evaluate(g_x_, &grad_);
-        have_g_ = true;
-        Track(g_x_, f);
-      }
+      if (!(have_g_ && xv == g_x_)) Gradient(xv);
       Eigen::Map<Eigen::VectorXd>(grad_f, n) = grad_;
+    });
+  }
+
+  // The Hessian of the Lagrangian is obj_factor · B (no constraints): the lower triangle, row
+  // by row.
+  bool eval_h(Index n, const Number* x, bool, Number obj_factor, Index, const Number*, bool, Index nele_hess,
+              Index* iRow, Index* jCol, Number* values) override {
+    if (!exact_hessian_ || nele_hess != n * (n + 1) / 2) return false;
+    if (!values) {
+      Index k = 0;
+      for (Index i = 0; i < n; ++i)
+        for (Index j = 0; j <= i; ++j) {
+          iRow[k] = i;
+          jCol[k] = j;
+          ++k;
+        }
+      return true;
+    }
+    return Guard([&] {
+      const Eigen::Map<const Eigen::VectorXd> xv(x, n);
+      if (!(have_g_ && xv == g_x_)) Gradient(xv);
+      Index k = 0;
+      for (Index i = 0; i < n; ++i)
+        for (Index j = 0; j <= i; ++j) values[k++] = obj_factor * B_(i, j);
     });
   }
 
@@ -106,6 +133,8 @@ class Adapter : public Ipopt::TNLP {
   Problem& problem_;
   Eigen::VectorXd x0_;
   SolverOptions options_;
+  bool exact_hessian_;
+  Eigen::MatrixXd B_;
   std::chrono::steady_clock::time_point start_;
   Eigen::VectorXd f_x_, g_x_, grad_, best_x_, final_x_;
   double f_ = 0, best_f_ = INFINITY, final_f_ = 0;
@@ -137,6 +166,13 @@ class Adapter : public Ipopt::TNLP {
     }
     return false;
   }
+  // ∇f (and the model B with an exact Hessian: the two come from one evaluation) at x.
+  void Gradient(const Eigen::Map<const Eigen::VectorXd>& xv) {
+    g_x_ = xv;
+    const double f = exact_hessian_ ? problem_.EvaluateWithModel(g_x_, &grad_, &B_) : problem_.Evaluate(g_x_, &grad_);
+    have_g_ = true;
+    Track(g_x_, f);
+  }
   void Track(const Eigen::VectorXd& x, double f) {
     if (f < best_f_) {
       best_f_ = f;
@@ -155,6 +191,19 @@ bool SetOption(Ipopt::IpoptApplication& app, const std::string& key, const std::
   return app.Options()->SetStringValue(key, value);
 }
 
+// Options for this problem class (bounds only, no constraints, a dense n × n Hessian model with
+// n ≈ 12), set unless the request sets them itself. Measured on stack_obstacle (under load,
+// docs in backend.h): without constraints a second-order correction only re-evaluates the cost
+// at another trial point, so max_soc 0 (limited-memory: 379 → 327 evaluations, same optimum);
+// mumps_mem_percent 5 (MUMPS's work-space reserve; the default 1000 changes nothing but memory);
+// with the exact (Gauss–Newton) Hessian mu_strategy adaptive (27 iterations, 56 evaluations;
+// monotone 30 and 63, same optimum).
+std::vector<std::pair<std::string, std::string>> DefaultIpoptOptions(bool exact) {
+  std::vector<std::pair<std::string, std::string>> o{{"max_soc", "0"}, {"mumps_mem_percent", "5"}};
+  if (exact) o.emplace_back("mu_strategy", "adaptive");
+  return o;
+}
+
 std::mutex& IpoptMutex() {
   static std::mutex m;
   return m;
@@ -168,13 +217,21 @@ SolveResult SolveIpopt(Problem& problem, const Eigen::VectorXd& x0, const Solver
   SolveResult r;
   r.solver = "ipopt";
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  // Exact (the problem's second-order model) unless the problem has none or the request asks
+  // for Ipopt's limited-memory Hessian (option hessian_approximation).
+  const auto asked = options.extra.find("hessian_approximation");
+  const bool exact =
+      problem.has_hessian_model() && (asked == options.extra.end() || asked->second == "exact");
   app->Options()->SetIntegerValue("print_level", 0);
   app->Options()->SetStringValue("sb", "yes");
-  app->Options()->SetStringValue("hessian_approximation", "limited-memory");
+  app->Options()->SetStringValue("hessian_approximation", exact ? "exact" : "limited-memory");
   app->Options()->SetIntegerValue("max_iter", options.max_iterations);
   app->Options()->SetNumericValue("tol", options.tolerance);
+  for (const auto& [key, value] : DefaultIpoptOptions(exact))
+    if (!options.extra.count(key)) SetOption(*app, key, value);
   for (const auto& [key, value] : options.extra)
-    if (!SetOption(*app, key, value))
+    if (key == "hessian_approximation") continue;  // set above
+    else if (!SetOption(*app, key, value))
       throw InputError("solver option '" + key + "' = '" + value + "' rejected by Ipopt");
   if (app->Initialize() != Ipopt::Solve_Succeeded) {
     r.status = SolveStatus::kFailed;
@@ -182,7 +239,7 @@ SolveResult SolveIpopt(Problem& problem, const Eigen::VectorXd& x0, const Solver
     r.x = x0;
     return r;
   }
-  Ipopt::SmartPtr<Adapter> nlp = new Adapter(problem, x0, options);
+  Ipopt::SmartPtr<Adapter> nlp = new Adapter(problem, x0, options, exact);
   const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
   r.wall_time_s = nlp->Elapsed();
   if (nlp->exception_) std::rethrow_exception(nlp->exception_);

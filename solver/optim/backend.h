@@ -14,9 +14,10 @@
 ///   cobyla  NLopt LN_COBYLA  (derivative-free baseline, linear models)
 ///   lm      Levenberg–Marquardt on the problem's second-order model (lm_backend.cc): per
 ///           iteration one evaluation of f, ∇f and B; the step solves
-///           (B_FF + μ diag(B_FF)) p_F = −g_F over the free variables F (those not held at a
-///           bound by a gradient pointing outwards), is projected into the bounds, and is
-///           accepted when f decreases; μ follows Nielsen's rule (÷ at most 3 after a good step,
+///           (B_FF + μ diag(B_FF)) p_F = −g_F − B_FX p_X over the free variables F (those not
+///           held at a bound by a gradient pointing outwards); a free variable whose step would
+///           leave its box joins X at its bound and the rest are solved again (the damped
+///           model's minimiser on that face of the box); the step is accepted when f decreases; μ follows Nielsen's rule (÷ at most 3 after a good step,
 ///           × 2, 4, 8 … after a rejected one). Converged when the projected gradient is zero,
 ///           the model's predicted decrease or an accepted step's actual decrease is below
 ///           tolerance·|f|, or the step is below 1e-12 relative. Problems without a model get a

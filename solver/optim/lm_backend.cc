@@ -74,10 +74,11 @@ SolveResult SolveLevenbergMarquardt(Problem& problem, const Eigen::VectorXd& x0,
 
     const double diag_max = std::max(cur.B.diagonal().cwiseAbs().maxCoeff(), 1e-12);
     double mu = tau, nu = 2.0;
-    Eigen::VectorXd step(n), p(n), pg(n);
+    Eigen::VectorXd step(n), p(n), pg(n), rhs, pf;
     Eigen::MatrixXd M;
     Eigen::LLT<Eigen::MatrixXd> llt(n);
     std::vector<int> free;
+    std::vector<char> fixed;
     r.status = SolveStatus::kIterationLimit;
     r.message = "lm: evaluation limit reached";
     int rejected_in_row = 0;
@@ -90,24 +91,57 @@ SolveResult SolveLevenbergMarquardt(Problem& problem, const Eigen::VectorXd& x0,
         r.message = "lm: projected gradient is zero";
         break;
       }
-      // Free variables: not held at a bound by a gradient pointing outwards.
-      free.clear();
+      // Free variables: not held at a bound by a gradient pointing outwards. The damped system
+      // is solved over them; a free variable whose step would leave its box is then fixed at
+      // its bound (its step becomes bound − x) and the others are solved again, so the step
+      // is the damped model's minimiser over the face of the box rather than a clipped one.
+      fixed.assign(n, 0);
       for (int i = 0; i < n; ++i) {
         const bool at_lo = cur.x[i] <= lo[i] && cur.g[i] > 0, at_hi = cur.x[i] >= hi[i] && cur.g[i] < 0;
-        if (!at_lo && !at_hi) free.push_back(i);
+        if (at_lo || at_hi) fixed[i] = 1;
       }
-      const int nf = static_cast<int>(free.size());
-      M.resize(nf, nf);
-      Eigen::VectorXd rhs(nf);
-      for (int a = 0; a < nf; ++a) {
-        rhs[a] = -cur.g[free[a]];
-        for (int b = 0; b < nf; ++b) M(a, b) = cur.B(free[a], free[b]);
-        // Marquardt's scaling: damping proportional to the model's own diagonal (floored).
-        M(a, a) += mu * std::max(cur.B(free[a], free[a]), 1e-9 * diag_max);
+      p.setZero();
+      bool factorised = true;
+      for (int round = 0; round <= n; ++round) {
+        free.clear();
+        for (int i = 0; i < n; ++i)
+          if (!fixed[i]) free.push_back(i);
+        const int nf = static_cast<int>(free.size());
+        if (nf == 0) break;
+        M.resize(nf, nf);
+        rhs.resize(nf);
+        for (int a = 0; a < nf; ++a) {
+          rhs[a] = -cur.g[free[a]];
+          for (int i = 0; i < n; ++i)
+            if (fixed[i]) rhs[a] -= cur.B(free[a], i) * p[i];
+          for (int b = 0; b < nf; ++b) M(a, b) = cur.B(free[a], free[b]);
+          // Marquardt's scaling: damping proportional to the model's own diagonal (floored).
+          M(a, a) += mu * std::max(cur.B(free[a], free[a]), 1e-9 * diag_max);
+        }
+        llt.compute(M);
+        if (llt.info() != Eigen::Success) {
+          factorised = false;
+          break;
+        }
+        pf = llt.solve(rhs);
+        bool clipped = false;
+        for (int a = 0; a < nf; ++a) {
+          const int i = free[a];
+          if (cur.x[i] + pf[a] > hi[i]) {
+            p[i] = hi[i] - cur.x[i];
+            fixed[i] = clipped = true;
+          } else if (cur.x[i] + pf[a] < lo[i]) {
+            p[i] = lo[i] - cur.x[i];
+            fixed[i] = clipped = true;
+          }
+        }
+        if (!clipped) {
+          for (int a = 0; a < nf; ++a) p[free[a]] = pf[a];
+          break;
+        }
       }
-      llt.compute(M);
-      if (llt.info() != Eigen::Success) {
-        mu *= nu;
+      if (!factorised) {
+        mu = std::max(mu * nu, kMinReject);
         nu *= 2;
         if (!(mu < 1e20)) {
           r.status = SolveStatus::kFailed;
@@ -116,9 +150,6 @@ SolveResult SolveLevenbergMarquardt(Problem& problem, const Eigen::VectorXd& x0,
         }
         continue;
       }
-      const Eigen::VectorXd pf = llt.solve(rhs);
-      p.setZero();
-      for (int a = 0; a < nf; ++a) p[free[a]] = pf[a];
       trial.x = (cur.x + p).cwiseMax(lo).cwiseMin(hi);
       step = trial.x - cur.x;
       const double predicted = -(cur.g.dot(step) + 0.5 * step.dot(cur.B * step));

@@ -10,6 +10,7 @@
 #include <IpIpoptApplication.hpp>
 #include <IpTNLP.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -115,7 +116,15 @@ class Adapter : public Ipopt::TNLP {
     iterations_ = iter;
     if (options_.record_history) history_.push_back(obj_value);
     if (options_.time_limit > 0 && Elapsed() > options_.time_limit) time_out_ = true;
-    return !Stopped();
+    // The request's tolerance is a relative tolerance on the cost: stop when the cost has
+    // decreased by less than it over the last kFlatIterations iterations (Ipopt's own test is
+    // on the scaled gradient, which a cost with switches in its rollout may never meet).
+    costs_.push_back(obj_value);
+    const std::size_t k = costs_.size();
+    if (k > kFlatIterations &&
+        costs_[k - 1 - kFlatIterations] - obj_value <= options_.tolerance * std::max(1.0, std::abs(obj_value)))
+      flat_ = true;
+    return !Stopped() && !flat_;
   }
 
   void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number*, const Number*, Index,
@@ -140,7 +149,9 @@ class Adapter : public Ipopt::TNLP {
   double f_ = 0, best_f_ = INFINITY, final_f_ = 0;
   bool have_f_ = false, have_g_ = false, have_final_ = false, time_out_ = false, non_finite_ = false;
   int iterations_ = 0;
-  std::vector<double> history_;
+  std::vector<double> history_, costs_;
+  static constexpr std::size_t kFlatIterations = 3;
+  bool flat_ = false;  // stopped: the cost changed less than the tolerance
   std::string error_;
   std::exception_ptr exception_;  // thrown by the problem: rethrown by SolveIpopt
 
@@ -254,6 +265,15 @@ SolveResult SolveIpopt(Problem& problem, const Eigen::VectorXd& x0, const Solver
     r.message = "Ipopt: stopped at the time limit";
   } else {
     switch (status) {
+      case Ipopt::User_Requested_Stop:
+        if (nlp->flat_) {
+          r.status = SolveStatus::kConverged;
+          r.message = "Ipopt: the cost decreased by less than the tolerance over 3 iterations";
+        } else {
+          r.status = SolveStatus::kFailed;
+          r.message = "Ipopt: stopped";
+        }
+        break;
       case Ipopt::Solve_Succeeded:
         r.status = SolveStatus::kConverged;
         r.message = "Ipopt: optimal solution found";

@@ -1,6 +1,7 @@
 #include "service/dds/server.h"
 
 #include "model/error.h"
+#include "service/dds/worker.h"
 
 #include <cerrno>
 #include <chrono>
@@ -123,6 +124,17 @@ struct Server::Impl {
     w.log = c[0];
     fcntl(w.out, F_SETFL, O_NONBLOCK);
     fcntl(w.log, F_SETFL, O_NONBLOCK);
+    // The robots this server serves, loaded once by the worker before its first request.
+    json preload = json::array();
+    for (const auto& [name, path] : o.catalogue.robots) preload.push_back(path);
+    const std::string text = EncodeFrame(json{{"preload", preload}});
+    std::size_t done = 0;
+    while (done < text.size()) {
+      const ssize_t n = write(w.in, text.data() + done, text.size() - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) break;  // a dead worker is noticed by its EOF
+      done += static_cast<std::size_t>(n);
+    }
   }
 
   // Ends a worker process (SIGKILL when `kill`, else closes its stdin) and reaps it.
@@ -149,7 +161,7 @@ struct Server::Impl {
   bool Dispatch(Worker& w, Job job) {
     json line{{"id", job.id}, {"request", job.request.request}, {"poses", job.request.poses}};
     if (job.deadline) line["deadline_in"] = Seconds(Clock::now(), *job.deadline);
-    const std::string text = line.dump() + "\n";
+    const std::string text = EncodeFrame(line);
     std::size_t done = 0;
     while (done < text.size()) {
       const ssize_t n = write(w.in, text.data() + done, text.size() - done);
@@ -340,15 +352,13 @@ struct Server::Impl {
       if (n < 0) break;
       w.out_buf.append(buf, static_cast<std::size_t>(n));
     }
-    std::size_t pos;
-    while ((pos = w.out_buf.find('\n')) != std::string::npos) {
+    while (true) {
       json line;
       try {
-        line = json::parse(w.out_buf.substr(0, pos));
-      } catch (const json::parse_error&) {
+        if (!TakeFrame(w.out_buf, line)) break;
+      } catch (const InputError&) {
         line = json::object();
       }
-      w.out_buf.erase(0, pos + 1);
       if (!w.job) continue;
       Job job = std::move(*w.job);
       w.job.reset();

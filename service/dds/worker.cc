@@ -4,7 +4,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <string>
 #include <unistd.h>
 
@@ -31,20 +33,57 @@ bool WriteAll(int fd, const std::string& text) {
 
 }  // namespace
 
+std::string EncodeFrame(const json& message) {
+  const std::vector<std::uint8_t> body = json::to_cbor(message);
+  std::string frame(8 + body.size(), '\0');
+  const std::uint64_t n = body.size();
+  for (int i = 0; i < 8; ++i) frame[i] = static_cast<char>((n >> (8 * i)) & 0xff);
+  std::memcpy(frame.data() + 8, body.data(), body.size());
+  return frame;
+}
+
+bool TakeFrame(std::string& buffer, json& message, std::size_t max_bytes) {
+  if (buffer.size() < 8) return false;
+  std::uint64_t n = 0;
+  for (int i = 0; i < 8; ++i) n |= static_cast<std::uint64_t>(static_cast<unsigned char>(buffer[i])) << (8 * i);
+  if (n > max_bytes) {
+    buffer.clear();
+    throw InputError("worker pipe: a frame of " + std::to_string(n) + " bytes, expected at most " +
+                     std::to_string(max_bytes));
+  }
+  if (buffer.size() < 8 + n) return false;
+  const auto* b = reinterpret_cast<const std::uint8_t*>(buffer.data() + 8);
+  try {
+    message = json::from_cbor(b, b + n);
+  } catch (const json::exception& e) {
+    buffer.erase(0, 8 + n);
+    throw InputError(std::string("worker pipe: malformed frame: ") + e.what());
+  }
+  buffer.erase(0, 8 + n);
+  return true;
+}
+
 void RecheckResult(json& r) {
   if (r.value("status", "") != "converged") return;
+  // The movement layer re-checks already (movement.h, 8.): this is the server's own guard, with
+  // the same statuses, for a result whose numbers contradict its "converged".
+  const json& check = r.contains("check") ? r["check"] : json();
   const double required = r.value("clearance", 0.0);
-  const double clearance = r["min_clearance"].is_number() ? r["min_clearance"].get<double>() : INFINITY;
-  const double margin = r["joint_limit_margin"].is_number() ? r["joint_limit_margin"].get<double>() : INFINITY;
-  std::string failed;
-  if (clearance < required)
-    failed = "clearance " + std::to_string(clearance) + " m along the path is below the required " +
-             std::to_string(required) + " m";
-  if (margin < 0) failed += std::string(failed.empty() ? "" : "; ") + "a joint limit is exceeded (margin " +
-                            std::to_string(margin) + ")";
-  if (failed.empty()) return;
-  r["status"] = "failed";
-  r["message"] = "re-check after convergence: " + failed;
+  const double clearance = r.contains("min_clearance") && r["min_clearance"].is_number()
+                               ? r["min_clearance"].get<double>() : INFINITY;
+  const double margin = r.contains("joint_limit_margin") && r["joint_limit_margin"].is_number()
+                            ? r["joint_limit_margin"].get<double>() : INFINITY;
+  const bool clearance_failed = check.is_object() ? !check.value("held", true) : clearance < required;
+  if (clearance_failed) {
+    r["status"] = "clearance not held";
+    r["message"] = "re-check after convergence: clearance " +
+                   std::to_string(check.is_object() && check["distance"].is_number() ? check["distance"].get<double>()
+                                                                                     : clearance) +
+                   " m along the path is below the required " + std::to_string(required) + " m";
+  } else if (margin < 0) {
+    r["status"] = "joint limit crossed";
+    r["message"] = "re-check after convergence: a joint limit is exceeded (margin " + std::to_string(margin) + ")";
+  }
 }
 
 json SolveJob(const PortableRequest& pr, const std::string& source, double deadline_in) {
@@ -90,32 +129,42 @@ json SolveJob(const PortableRequest& pr, const std::string& source, double deadl
 
 int RunWorker(int in_fd, int out_fd) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
-  std::FILE* in = fdopen(in_fd, "r");
-  if (!in) return 3;
-  std::string line;
+  std::string buffer;
   char buf[65536];
   while (true) {
-    line.clear();
-    bool eof = true;
-    while (std::fgets(buf, sizeof buf, in)) {
-      eof = false;
-      line += buf;
-      if (!line.empty() && line.back() == '\n') break;
-    }
-    if (eof && line.empty()) return 0;
     json job;
+    bool have = false;
     try {
-      job = json::parse(line);
-    } catch (const json::parse_error& e) {
-      std::fprintf(stderr, "motif serve --worker: malformed job line: %s\n", e.what());
+      have = TakeFrame(buffer, job);
+    } catch (const InputError& e) {
+      std::fprintf(stderr, "motif serve --worker: %s\n", e.what());
       return 3;
+    }
+    if (!have) {
+      const ssize_t n = read(in_fd, buf, sizeof buf);
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) return 3;
+      if (n == 0) return buffer.empty() ? 0 : 3;  // EOF (mid-frame: the server died)
+      buffer.append(buf, static_cast<std::size_t>(n));
+      continue;
+    }
+    if (job.contains("preload")) {
+      // Robots loaded once per worker process (SharedRobot) before the first request needs them.
+      for (const json& path : job["preload"]) {
+        try {
+          SharedRobot(path.get<std::string>());
+        } catch (const std::exception& e) {
+          std::fprintf(stderr, "motif serve --worker: preloading %s: %s\n", path.dump().c_str(), e.what());
+        }
+      }
+      continue;
     }
     PortableRequest pr{job.at("request"), job.at("poses")};
     const std::string id = job.at("id").get<std::string>();
     const double deadline_in = job.contains("deadline_in") ? job["deadline_in"].get<double>() : -1.0;
     json result = SolveJob(pr, "request '" + id + "'", deadline_in);
     std::fflush(stdout);
-    if (!WriteAll(out_fd, json{{"id", id}, {"result", result}}.dump() + "\n")) return 3;
+    if (!WriteAll(out_fd, EncodeFrame(json{{"id", id}, {"result", result}}))) return 3;
   }
 }
 

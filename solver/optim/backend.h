@@ -25,9 +25,10 @@
 ///           max_iterations counts evaluations.
 /// The NLopt names LD_SLSQP, LD_MMA, ... are accepted as aliases.
 ///
-/// Statuses: converged (the backend's own convergence test passed; for Ipopt also: the cost
-/// decreased by less than tolerance·max(1, |f|) over the last 3 iterations, since Ipopt's own
-/// test is on the scaled gradient, which a rollout cost with switches may never meet), iteration limit, time
+/// Statuses: converged (the backend's own convergence test passed; for Ipopt with the exact
+/// Hessian also: the cost stayed within tolerance·max(1, |f|) over the last 3 iterations, since
+/// Ipopt's own test is on the scaled gradient, which a rollout cost with switches may never
+/// meet), iteration limit, time
 /// limit, stalled (the backend stopped because round-off limited its progress before its
 /// convergence test passed: NLopt's ROUNDOFF_LIMITED; the result is the best point found and
 /// may be near an optimum, but nothing says it is), failed (the backend gave up, or the

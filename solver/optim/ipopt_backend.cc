@@ -116,14 +116,18 @@ class Adapter : public Ipopt::TNLP {
     iterations_ = iter;
     if (options_.record_history) history_.push_back(obj_value);
     if (options_.time_limit > 0 && Elapsed() > options_.time_limit) time_out_ = true;
-    // The request's tolerance is a relative tolerance on the cost: stop when the cost has
-    // decreased by less than it over the last kFlatIterations iterations (Ipopt's own test is
-    // on the scaled gradient, which a cost with switches in its rollout may never meet).
+    // With the exact (Gauss–Newton) Hessian: the request's tolerance is a relative tolerance on
+    // the cost, so stop when the cost stayed within it over the last kFlatIterations
+    // iterations (Ipopt's own test is on the scaled gradient, which a cost with switches in its
+    // rollout may never meet). Not in limited-memory mode, whose early iterates can stall far
+    // from the optimum.
     costs_.push_back(obj_value);
     const std::size_t k = costs_.size();
-    if (k > kFlatIterations &&
-        costs_[k - 1 - kFlatIterations] - obj_value <= options_.tolerance * std::max(1.0, std::abs(obj_value)))
-      flat_ = true;
+    if (exact_hessian_ && k > kFlatIterations) {
+      const auto last = costs_.end() - static_cast<std::ptrdiff_t>(kFlatIterations + 1);
+      const auto [lo, hi] = std::minmax_element(last, costs_.end());
+      if (*hi - *lo <= options_.tolerance * std::max(1.0, std::abs(obj_value))) flat_ = true;
+    }
     return !Stopped() && !flat_;
   }
 
@@ -268,7 +272,7 @@ SolveResult SolveIpopt(Problem& problem, const Eigen::VectorXd& x0, const Solver
       case Ipopt::User_Requested_Stop:
         if (nlp->flat_) {
           r.status = SolveStatus::kConverged;
-          r.message = "Ipopt: the cost decreased by less than the tolerance over 3 iterations";
+          r.message = "Ipopt: the cost changed by less than the tolerance over 3 iterations";
         } else {
           r.status = SolveStatus::kFailed;
           r.message = "Ipopt: stopped";

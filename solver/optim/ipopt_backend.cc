@@ -120,10 +120,11 @@ class Adapter : public Ipopt::TNLP {
     // the cost, so stop when the cost stayed within it over the last kFlatIterations
     // iterations (Ipopt's own test is on the scaled gradient, which a cost with switches in its
     // rollout may never meet). Not in limited-memory mode, whose early iterates can stall far
-    // from the optimum.
+    // from the optimum. Only for tolerances ≥ kFlatMinTolerance: a cost sums hundreds of steps,
+    // so a tighter test on its change is below its own round-off; then Ipopt's test decides.
     costs_.push_back(obj_value);
     const std::size_t k = costs_.size();
-    if (exact_hessian_ && k > kFlatIterations) {
+    if (exact_hessian_ && options_.tolerance >= kFlatMinTolerance && k > kFlatIterations) {
       const auto last = costs_.end() - static_cast<std::ptrdiff_t>(kFlatIterations + 1);
       const auto [lo, hi] = std::minmax_element(last, costs_.end());
       if (*hi - *lo <= options_.tolerance * std::max(1.0, std::abs(obj_value))) flat_ = true;
@@ -155,6 +156,7 @@ class Adapter : public Ipopt::TNLP {
   int iterations_ = 0;
   std::vector<double> history_, costs_;
   static constexpr std::size_t kFlatIterations = 3;
+  static constexpr double kFlatMinTolerance = 1e-12;
   bool flat_ = false;  // stopped: the cost changed less than the tolerance
   std::string error_;
   std::exception_ptr exception_;  // thrown by the problem: rethrown by SolveIpopt

@@ -36,13 +36,14 @@ inline MovementRequest SmallRequest(int iterations = 3) {
 }
 
 // A request that does not converge for a long time (about 370 iterations): no acceptable-level
-// stop, tight tolerance.
+// stop, tight tolerance, and Ipopt's limited-memory Hessian (with the Gauss-Newton Hessian
+// the same request ends after about 22 iterations).
 inline MovementRequest LongRequest() {
   MovementRequest r = LoadRequest(std::string(MOTIF_SOURCE_DIR) + "/service/requests/stack_left.json");
   r.solver.max_iterations = 100000;
   r.solver.tolerance = 1e-14;
   r.solver.time_limit = 60;
-  r.solver.extra = {{"acceptable_iter", "0"}};
+  r.solver.extra = {{"acceptable_iter", "0"}, {"hessian_approximation", "limited-memory"}};
   return r;
 }
 

@@ -104,7 +104,7 @@ int RunSolve(const SolveOptions& o) {
 Runner Setup(CLI::App& app) {
   auto o = std::make_shared<SolveOptions>();
   app.add_option("request", o->request, "request JSON file (see service/movement_request.h)")->required();
-  o->solver_option = app.add_option("--solver", o->solver, "backend: ipopt, slsqp, mma, lbfgs, bobyqa, cobyla (overrides the request)");
+  o->solver_option = app.add_option("--solver", o->solver, "backend: ipopt, lm, slsqp, mma, lbfgs, bobyqa, cobyla (overrides the request)");
   app.add_option("--gradient", o->gradient, "adjoint or finite-difference (overrides the request)");
   app.add_option("-o,--output", o->output, "also write the result JSON to this file");
   app.add_option("--plot", o->plot, "also write an SVG: task trajectories in the mu +/- 2 sigma tube, clearance, cost per iteration");

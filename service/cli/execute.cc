@@ -1,6 +1,7 @@
 // motif execute: solve a movement request (or take an earlier result) and run it in the
 // Bullet simulation in closed loop; the outcome is measured in physics (service/execute.h).
 #include "model/error.h"
+#include "model/json_input.h"
 #include "service/cli/command.h"
 #include "service/execute.h"
 #include "service/movement_request.h"
@@ -26,16 +27,9 @@ struct ExecuteCliOptions {
   bool json = false;
 };
 
+// Regular files only, size-capped, depth and number limits (model/json_input.h).
 nlohmann::json ReadJson(const std::string& path, const char* what) {
-  std::ifstream in(path);
-  if (!in) throw InputError(std::string(what) + ": cannot open '" + path + "'");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  try {
-    return nlohmann::json::parse(ss.str());
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(std::string(what) + ": '" + path + "': malformed JSON: " + e.what());
-  }
+  return LoadJsonFile(path, std::string(what) + " file");
 }
 
 void WritePlot(const nlohmann::json& record, const std::string& path) {

@@ -1,6 +1,7 @@
 #include "service/viewer/stl.h"
 
 #include "model/error.h"
+#include "model/safe_io.h"
 
 #include <cmath>
 #include <cstdint>
@@ -100,11 +101,8 @@ TriangleMesh ParseStl(const std::string& bytes, const std::string& source) {
 }
 
 TriangleMesh LoadStl(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError("cannot open mesh file '" + path + "'");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return ParseStl(s.str(), path);
+  // Regular files only, at most limits::kMaxFileBytes (model/safe_io.h).
+  return ParseStl(ReadInputFile(path, "mesh file"), path);
 }
 
 }  // namespace motif::viewer

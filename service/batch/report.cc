@@ -211,17 +211,20 @@ void WriteVariantPlot(const std::vector<json>& records, const std::vector<Varian
   fig.title = "motif bench: solver variants";
   fig.columns = 3;
   fig.panel_width = 460;
-  plot::Panel& time = fig.panels.emplace_back();
+  // All three panels first: a reference taken before a later emplace_back would dangle once
+  // the vector reallocates (AddressSanitizer found it: heap-use-after-free).
+  fig.panels.resize(3);
+  plot::Panel& time = fig.panels[0];
   time.title = "solver wall time per run (sorted)";
   time.x_label = "fraction of runs";
   time.y_label = "s";
   time.log_y = true;
-  plot::Panel& success = fig.panels.emplace_back();
+  plot::Panel& success = fig.panels[1];
   success.title = "success per variant (bar), best cost found (dot)";
   success.x_label = "variant (legend order)";
   success.y_label = "fraction of runs";
   success.y_range = std::make_pair(0.0, 1.0);
-  plot::Panel& starts = fig.panels.emplace_back();
+  plot::Panel& starts = fig.panels[2];
   starts.title = "success against number of starts";
   starts.x_label = "starts";
   starts.y_label = "fraction of runs";

@@ -36,11 +36,12 @@ void WritePlot(const nlohmann::json& record, const std::string& path) {
   plot::Figure fig;
   fig.title = "motif execute: " + record.value("name", std::string());
   fig.columns = 2;
-  plot::Panel& pc = fig.panels.emplace_back();
+  fig.panels.resize(2);  // both first: a reference kept across an emplace_back would dangle
+  plot::Panel& pc = fig.panels[0];
   pc.title = "clearance to the obstacles (Bullet)";
   pc.x_label = "t [s]";
   pc.y_label = "m";
-  plot::Panel& pp = fig.panels.emplace_back();
+  plot::Panel& pp = fig.panels[1];
   pp.title = "placement: L1 in L2 vs the primitive's end";
   pp.x_label = "t [s]";
   pp.y_label = "m";

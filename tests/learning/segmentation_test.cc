@@ -61,7 +61,7 @@ TEST(Segmentation, RecordingOfFourMovementsGivesFourDemonstrations) {
     // Onset and offset are found where the bell-shaped speed crosses 0.02 m/s: within 0.25 s.
     EXPECT_NEAR(intervals[k].first, moves[k].start, 0.25) << k;
     EXPECT_NEAR(intervals[k].second, moves[k].start + moves[k].duration, 0.25) << k;
-    EXPECT_GT(intervals[k].first, moves[k].start - 0.05) << k;
+    EXPECT_GE(intervals[k].first, moves[k].start - 0.05 - 1e-9) << k;  // 4.45 vs 4.45 under clang -O1
   }
   const std::vector<Demonstration> demos = SegmentRecording(rec, {"cup"});
   ASSERT_EQ(demos.size(), moves.size());

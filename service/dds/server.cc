@@ -127,14 +127,7 @@ struct Server::Impl {
     // The robots this server serves, loaded once by the worker before its first request.
     json preload = json::array();
     for (const auto& [name, path] : o.catalogue.robots) preload.push_back(path);
-    const std::string text = EncodeFrame(json{{"preload", preload}});
-    std::size_t done = 0;
-    while (done < text.size()) {
-      const ssize_t n = write(w.in, text.data() + done, text.size() - done);
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) break;  // a dead worker is noticed by its EOF
-      done += static_cast<std::size_t>(n);
-    }
+    WriteFrame(w.in, json{{"preload", preload}});  // a dead worker is noticed by its EOF
   }
 
   // Ends a worker process (SIGKILL when `kill`, else closes its stdin) and reaps it.
@@ -161,20 +154,13 @@ struct Server::Impl {
   bool Dispatch(Worker& w, Job job) {
     json line{{"id", job.id}, {"request", job.request.request}, {"poses", job.request.poses}};
     if (job.deadline) line["deadline_in"] = Seconds(Clock::now(), *job.deadline);
-    const std::string text = EncodeFrame(line);
-    std::size_t done = 0;
-    while (done < text.size()) {
-      const ssize_t n = write(w.in, text.data() + done, text.size() - done);
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) break;
-      done += static_cast<std::size_t>(n);
-    }
+    const bool written = WriteFrame(w.in, line);
     w.job = std::move(job);
     w.iteration = -1;
     w.progress_new = false;
     w.last_progress = {};
     // A failed write means the worker died; its EOF is handled in ReadWorker.
-    return done == text.size();
+    return written;
   }
 
   // ---- answers

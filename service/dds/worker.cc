@@ -33,6 +33,8 @@ bool WriteAll(int fd, const std::string& text) {
 
 }  // namespace
 
+bool WriteFrame(int fd, const json& message) { return WriteAll(fd, EncodeFrame(message)); }
+
 std::string EncodeFrame(const json& message) {
   const std::vector<std::uint8_t> body = json::to_cbor(message);
   std::string frame(8 + body.size(), '\0');
@@ -63,22 +65,25 @@ bool TakeFrame(std::string& buffer, json& message, std::size_t max_bytes) {
   return true;
 }
 
+namespace {
+double Num(const json& j, const char* key, double fallback) {
+  return j.is_object() && j.contains(key) && j.at(key).is_number() ? j.at(key).get<double>() : fallback;
+}
+}  // namespace
+
 void RecheckResult(json& r) {
   if (r.value("status", "") != "converged") return;
   // The movement layer re-checks already (movement.h, 8.): this is the server's own guard, with
   // the same statuses, for a result whose numbers contradict its "converged".
   const json& check = r.contains("check") ? r["check"] : json();
   const double required = r.value("clearance", 0.0);
-  const double clearance = r.contains("min_clearance") && r["min_clearance"].is_number()
-                               ? r["min_clearance"].get<double>() : INFINITY;
-  const double margin = r.contains("joint_limit_margin") && r["joint_limit_margin"].is_number()
-                            ? r["joint_limit_margin"].get<double>() : INFINITY;
+  const double clearance = Num(r, "min_clearance", INFINITY);
+  const double margin = Num(r, "joint_limit_margin", INFINITY);
   const bool clearance_failed = check.is_object() ? !check.value("held", true) : clearance < required;
   if (clearance_failed) {
     r["status"] = "clearance not held";
     r["message"] = "re-check after convergence: clearance " +
-                   std::to_string(check.is_object() && check["distance"].is_number() ? check["distance"].get<double>()
-                                                                                     : clearance) +
+                   std::to_string(Num(check, "distance", clearance)) +
                    " m along the path is below the required " + std::to_string(required) + " m";
   } else if (margin < 0) {
     r["status"] = "joint limit crossed";
@@ -165,7 +170,7 @@ int RunWorker(int in_fd, int out_fd) {
     const double deadline_in = job.contains("deadline_in") ? job["deadline_in"].get<double>() : -1.0;
     json result = SolveJob(pr, "request '" + id + "'", deadline_in);
     std::fflush(stdout);
-    if (!WriteAll(out_fd, EncodeFrame(json{{"id", id}, {"result", result}}))) return 3;
+    if (!WriteFrame(out_fd, json{{"id", id}, {"result", result}})) return 3;
   }
 }
 

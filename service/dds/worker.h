@@ -23,6 +23,8 @@
 
 namespace motif::dds {
 
+/// Writes one frame to `fd`, all of it (retrying on EINTR); false if the pipe failed.
+bool WriteFrame(int fd, const nlohmann::json& message);
 /// One frame of the pipe protocol.
 std::string EncodeFrame(const nlohmann::json& message);
 /// Takes the first complete frame off `buffer` into `message`; false if none is complete yet.

@@ -1,5 +1,7 @@
 #include "model/collision_shapes.h"
 
+#include "model/collada.h"
+
 #include "model/error.h"
 
 #include <fcl/geometry/shape/box.h>
@@ -158,14 +160,14 @@ bool MakeShape(const Model& model, int body, int gi, CollisionShape& cs, FclShap
       return true;
     case Geometry::Kind::kMesh: {
       const std::string ext = Lower(std::filesystem::path(g.mesh).extension().string());
-      if (ext != ".stl") {
-        note = ShapeName(model, body, gi) + ": mesh '" + g.mesh + "': only STL meshes are read";
+      if (ext != ".stl" && ext != ".dae") {
+        note = ShapeName(model, body, gi) + ": mesh '" + g.mesh + "': only STL and COLLADA (.dae) meshes are read";
         return false;
       }
       if (!(s.minCoeff() > 0.0)) throw bad("mesh scale > 0");
       std::vector<Vec3> v;
       try {
-        v = ReadStlVertices(g.mesh);
+        v = ext == ".dae" ? ReadColladaVertices(g.mesh) : ReadStlVertices(g.mesh);
       } catch (const InputError& e) {
         throw InputError("collision model: " + ShapeName(model, body, gi) + ": " + e.what());
       }

@@ -2,7 +2,7 @@
 /// Collision shapes and the distance of two shapes (the narrow phase), on FCL 0.7.
 ///
 /// A ShapeSet holds one collision shape per Geometry of every body of a Model (box, sphere,
-/// cylinder, capsule; STL meshes as the convex hull of their vertices), built once and never
+/// cylinder, capsule; STL and COLLADA meshes as the convex hull of their vertices), built once and never
 /// changed: copies of a CollisionModel share it. A ShapeQuery holds the per-query state of one
 /// ShapeSet (world poses of the shapes, libccd objects, scratch of fcl's contact tests); each
 /// CollisionData owns one, so one per thread.
@@ -30,10 +30,11 @@
 /// Allocation: no operator new per query. libccd's EPA (kEpa, penetrating pairs of the last
 /// kind only) mallocs its polytope; MPR does not allocate.
 ///
-/// Meshes: binary and ASCII STL (scaled by Geometry::size) are represented by the convex
-/// hull of their vertices (a conservative stand-in for the mesh: distances are never
-/// larger than the mesh's). Other mesh formats are skipped and listed by skipped(); a
-/// missing or malformed STL file is an InputError.
+/// Meshes: binary and ASCII STL, and COLLADA (.dae, read with assimp: model/collada.h), scaled
+/// by Geometry::size, are represented by the convex hull of their vertices (a conservative
+/// stand-in for the mesh: distances are never larger than the mesh's). Other mesh formats are
+/// skipped and listed by skipped(); a missing or malformed STL or COLLADA file is an
+/// InputError.
 #include "model/kinematics.h"
 #include "model/model.h"
 

@@ -428,8 +428,14 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
     double l2_height = 0.0;
     if (l2_holder > 0 && o_.l2_lift >= 0) {
       std::vector<std::shared_ptr<const Task>> tasks = c.tasks();
-      tasks.push_back(std::make_shared<PositionTask>("l2_height", BodyRef::Of(l2_), BodyRef::World(), BodyRef::World(), "z"));
-      c.SetTasks(tasks);
+      // The movement layer's plan has this task already (movement.h, 4.); its height target
+      // is set again here from the measured pose.
+      bool planned = false;
+      for (const auto& t : tasks) planned |= t->name() == "l2_height";
+      if (!planned) {
+        tasks.push_back(std::make_shared<PositionTask>("l2_height", BodyRef::Of(l2_), BodyRef::World(), BodyRef::World(), "z"));
+        c.SetTasks(tasks);
+      }
       l2_height = world_->BodyPose(l2_).translation().z() + o_.l2_lift;
     }
     c.Reset(q_meas_, world_->JointVelocities());

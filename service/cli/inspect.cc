@@ -93,6 +93,10 @@ int RunInspect(const InspectOptions& o) {
     first = false;
   }
   std::printf(")\n");
+  for (const CollisionShape& s : cmodel.shapes())
+    if (s.kind == Geometry::Kind::kMesh)
+      std::printf("  mesh shape: body '%s': %s (hull radius %.3f m)\n", model.body(s.body).name.c_str(),
+                  model.body(s.body).collisions[s.geometry].mesh.c_str(), s.bounding_radius);
   for (const std::string& s : cmodel.skipped_shapes()) std::printf("  skipped shape: %s\n", s.c_str());
   if (cmodel.num_pairs() > 0 && o.closest > 0) {
     Data data(model);

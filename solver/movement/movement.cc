@@ -38,25 +38,39 @@ ControllerOptions MovementControllerOptions(const Eigen::VectorXd& weights) {
   return o;
 }
 
+struct Reach {
+  int hand = 0, object = 0;
+  HandReach mode = HandReach::kPose;
+};
+
 // The preparatory reach: the grasp frame of every hand onto the grasp frame of the object it
-// will hold, all at once. Returns the largest residual position error (m).
-double PrepareGrasps(const Model& model, const std::vector<std::pair<int, int>>& hand_object, double dt,
-                     const Eigen::VectorXd& weights, Eigen::VectorXd& q) {
+// will hold, all at once: position and orientation, or position and approach axis (the angle
+// between the hand's z and the object grasp frame's z, steered to 0). Returns the largest
+// residual position error (m).
+double PrepareGrasps(const Model& model, const std::vector<Reach>& reaches, double dt, const Eigen::VectorXd& weights,
+                     Eigen::VectorXd& q) {
   Data data(model);
   ForwardKinematics(model, data, q);
   std::vector<std::shared_ptr<const Task>> tasks;
   std::vector<std::pair<std::string, Eigen::VectorXd>> targets;
   std::vector<std::pair<int, Vec3>> goals;
-  for (const auto& [hand, object] : hand_object) {
+  for (const Reach& r : reaches) {
+    const int hand = r.hand, object = r.object;
     const Body& ob = model.body(object);
     if (!ob.X_BGrasp)
       throw InputError("object '" + ob.name + "' has no grasp frame, so the start cannot be prepared; give \"q0\"");
     const Iso3 X_WG = data.X_WB[object] * *ob.X_BGrasp;
     const std::string hn = model.body(hand).name;
     tasks.push_back(std::make_shared<PositionTask>(hn + "_position", BodyRef::Of(hand), BodyRef::World(), BodyRef::World()));
-    tasks.push_back(std::make_shared<EulerTask>(hn + "_orientation", BodyRef::Of(hand), BodyRef::World()));
     targets.emplace_back(hn + "_position", X_WG.translation());
-    targets.emplace_back(hn + "_orientation", EulerTask::FromRotation(X_WG.linear()));
+    if (r.mode == HandReach::kPositionAxis) {
+      tasks.push_back(std::make_shared<InclinationTask>(hn + "_axis", BodyRef::Of(hand), BodyRef::Of(object), Vec3::UnitZ(),
+                                                        ob.X_BGrasp->linear().col(2)));
+      targets.emplace_back(hn + "_axis", Eigen::VectorXd::Zero(1));
+    } else {
+      tasks.push_back(std::make_shared<EulerTask>(hn + "_orientation", BodyRef::Of(hand), BodyRef::World()));
+      targets.emplace_back(hn + "_orientation", EulerTask::FromRotation(X_WG.linear()));
+    }
     goals.emplace_back(hand, X_WG.translation());
   }
   Controller c(model, MovementControllerOptions(weights));
@@ -232,9 +246,14 @@ Movement::Movement(MovementSpec spec) : spec_(std::move(spec)) {
                          " m): the object is not in the hand; give a q0 that holds it, or none for the preparatory reach");
     }
   } else {
-    std::vector<std::pair<int, int>> reaches;
+    std::vector<Reach> reaches;
     for (const auto& [b, p] : attach)
-      if (model.body(b).is_object && !model.body(p).is_object) reaches.emplace_back(p, b);
+      if (model.body(b).is_object && !model.body(p).is_object) {
+        Reach reach{p, b, HandReach::kPose};
+        for (const HandDescription& h : robot.description.hands)
+          if (h.grasp_frame == model.body(p).name) reach.mode = h.reach;
+        reaches.push_back(reach);
+      }
     prepare_error_ = PrepareGrasps(model, reaches, r.dt, weights, q);
     if (prepare_error_ > kPrepareTolerance) {
       const std::string limits = JointsAtLimits(model, q);
@@ -266,6 +285,18 @@ Movement::Movement(MovementSpec spec) : spec_(std::move(spec)) {
   std::vector<std::shared_ptr<const Task>> tasks = imitated;
   if (!prim.task.polar)
     tasks.push_back(std::make_shared<EulerTask>("L1_upright", BodyRef::Linked(0), BodyRef::World(), "ab"));
+  // A hand carrying L2 (coordinated bimanual): L2 upright and lifted off what it stood on.
+  int l2_carrier = 0;
+  for (const auto& [b, p] : attach)
+    if (b == l2_ && l2_ != 0 && !model.body(p).is_object) l2_carrier = p;
+  double l2_height = 0.0;
+  if (l2_carrier != 0) {
+    Data data(model);
+    ForwardKinematics(model, data, q);
+    l2_height = data.X_WB[l2_].translation().z() + kCarriedLift;
+    tasks.push_back(std::make_shared<PositionTask>("l2_height", BodyRef::Linked(1), BodyRef::World(), BodyRef::World(), "z"));
+    tasks.push_back(std::make_shared<EulerTask>("L2_upright", BodyRef::Linked(1), BodyRef::World(), "ab"));
+  }
   if (!robot.description.head_camera.empty())
     tasks.push_back(std::make_shared<GazeTask>(
         "gaze_L1", BodyRef::Of(model.BodyIndex(robot.description.head_camera, "head camera")), BodyRef::Linked(0)));
@@ -299,6 +330,7 @@ Movement::Movement(MovementSpec spec) : spec_(std::move(spec)) {
       targets.emplace_back(t->name(), mu.segment(row, t->dim()));
       row += t->dim();
     }
+    if (l2_carrier != 0) targets.emplace_back("l2_height", Eigen::VectorXd::Constant(1, l2_height));
     vias.push_back(controller->MakeViaPoint(sk * duration, targets));
   }
   controller->SetViaPoints(vias);
@@ -339,6 +371,23 @@ Movement::Movement(MovementSpec spec) : spec_(std::move(spec)) {
       if (pair >= 0 && std::find(carried_pairs_.begin(), carried_pairs_.end(), pair) == carried_pairs_.end())
         carried_pairs_.push_back(pair);
     }
+
+  // And every carried object against the other carrying hands (L1 against the hand holding L2):
+  // the bodies below the last moving joint above each other carrier's grasp frame.
+  for (const auto& [c, carrier] : attach) {
+    if (!model.body(c).is_object || model.body(carrier).is_object) continue;
+    for (const auto& [other_object, other] : attach) {
+      if (other == carrier || model.body(other).is_object || !model.body(other_object).is_object) continue;
+      int hand_root = other;
+      while (hand_root > 0 && !model.body(hand_root).joint.moving()) hand_root = model.body(hand_root).parent;
+      for (int e = 1; e < model.num_bodies(); ++e) {
+        if (model.body(e).is_object || !model.IsAncestor(hand_root, e)) continue;
+        const int pair = collision_->FindPair(c, e);
+        if (pair >= 0 && std::find(carried_pairs_.begin(), carried_pairs_.end(), pair) == carried_pairs_.end())
+          carried_pairs_.push_back(pair);
+      }
+    }
+  }
 
   // Cost terms.
   opt::MovementSetup setup;
@@ -397,6 +446,8 @@ void Movement::PairDistances(const std::vector<int>& pairs, const Eigen::MatrixX
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const CollisionPair& pair = collision_->pairs()[pairs[k]];
     if (!carried(pair.body_a) && !carried(pair.body_b)) continue;
+    // Intended contacts are with objects only, never with a robot body (the other hand).
+    if (!model_->body(pair.body_a).is_object || !model_->body(pair.body_b).is_object) continue;
     // What a carried object stands on at the start, until it is first clear of it; what L1 is
     // put down on at the end, from the last time it is clear of it.
     for (int t = 0; t < n && d(k, t) < c; ++t) required(k, t) = -kContactTolerance;

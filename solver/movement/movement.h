@@ -8,14 +8,20 @@
 ///     scene's objects added; the linked objects L1, L2 from the attention list (saliency).
 ///  2. Start state: the description's rest posture, the scene's q0 over it, then either the
 ///     spec's q0 (L1 already in the hand) or the preparatory reach: every carrying hand's grasp
-///     frame onto its object's grasp frame (position and orientation tasks, one via-point at
-///     kPrepareViaTime, run for kPrepareDuration), as the paper's action sequences do before
-///     the learnt movement. A reach that ends more than kPrepareTolerance away is an error.
+///     frame onto its object's grasp frame (position and orientation tasks, or position and
+///     the approach axis for a hand whose description says "reach": "position_axis"; one
+///     via-point at kPrepareViaTime, run for kPrepareDuration), as the paper's action
+///     sequences do before the learnt movement. A reach that ends more than kPrepareTolerance
+///     away is an error.
 ///  3. Body schema: L1 attached to the hand, plus the spec's attach list (the coordinated
 ///     bimanual case attaches L2 to the other hand).
 ///  4. Tasks: the imitated ones (L1 in L2's task frame, the primitive's: position, and the polar
 ///     angles of L1's axis when the primitive has them; heading from the start, task_frames.h), L1 kept upright (its x, y Euler angles in the world) unless the
-///     skill turns it, gaze of the description's head camera on L1 if it has one. Joint limits
+///     skill turns it, gaze of the description's head camera on L1 if it has one. When a hand
+///     carries L2 (the coordinated bimanual case), L2 is held upright (its x, y Euler angles)
+///     with its world height kCarriedLift above where it stood (task "l2_height"): the
+///     relative movement alone is shared by both arms, and the share of L2's arm would push L2
+///     into what it stood on. Joint limits
 ///     in the null space. IK metric from the description's joint weights; locked joints (the
 ///     description's and the spec's) get the weight kLockedWeight, so they do not move.
 ///  5. Via-points: K, at times duration·k/K, starting at the primitive mean μ(k/K); each may
@@ -34,7 +40,10 @@
 ///       intends are exempt from the clearance but may not penetrate by more than
 ///       kContactTolerance: a carried object with what it stands on at the start, until it
 ///       first gets clear of it, and L1 with what it is put down on at the end (L2 when
-///       stacking, the table when placing), from the last time it is clear of it on;
+///       stacking, the table when placing), from the last time it is clear of it on; and every
+///       carried object against the robot bodies of every other carrying hand (L1 against the
+///       hand that holds L2: the bodies below the last moving joint above its grasp frame,
+///       the palm and fingers);
 ///     - every joint within its limits (margin ≥ 0), reported per joint group naming the joint.
 ///     Otherwise the status is kClearance or kJointLimit and the message says which pair, when,
 ///     by how much. A start q0 must put each carrying hand's grasp frame at its object's grasp
@@ -63,6 +72,7 @@ inline constexpr double kPrepareTolerance = 0.005;  ///< m, largest accepted res
 inline constexpr double kLockedWeight = 1e8;      ///< IK weight of a locked joint
 inline constexpr double kContactTolerance = 0.005;  ///< m, penetration allowed in intended contacts
 inline constexpr double kGraspTolerance = 0.01;   ///< m, hand to grasp frame at a given q0
+inline constexpr double kCarriedLift = 0.03;      ///< m, a hand-carried L2 above where it stood
 
 enum class CollisionPolicy { kObstacles, kEnvironment, kAll };
 /// "obstacles", "environment", "all"; and back (InputError naming the valid ones).

@@ -50,7 +50,33 @@ std::map<std::string, double> Numbers(const json& v, const std::string& where, b
   return out;
 }
 
+// [x, y, z] with finite entries within the coordinate limit.
+Vec3 Triple(const json& v, const std::string& where) {
+  if (!v.is_array() || v.size() != 3) throw InputError(where + ": expected [x, y, z], got " + Describe(v));
+  Vec3 out;
+  for (int i = 0; i < 3; ++i) {
+    if (!v[i].is_number() || !std::isfinite(v[i].get<double>()) || std::abs(v[i].get<double>()) > 1e3)
+      throw InputError(where + ": expected three finite numbers of magnitude <= 1000, got " + Describe(v));
+    out[i] = v[i].get<double>();
+  }
+  return out;
+}
+
 }  // namespace
+
+const char* HandReachName(HandReach r) {
+  switch (r) {
+    case HandReach::kPose: return "pose";
+    case HandReach::kPositionAxis: return "position_axis";
+  }
+  return "?";
+}
+
+HandReach ParseHandReach(const std::string& name, const std::string& where) {
+  for (HandReach r : {HandReach::kPose, HandReach::kPositionAxis})
+    if (name == HandReachName(r)) return r;
+  throw InputError(where + ": expected \"pose\" or \"position_axis\", got \"" + name + "\"");
+}
 
 const HandDescription* RobotDescription::FindHand(const std::string& hand) const {
   for (const HandDescription& h : hands)
@@ -63,7 +89,8 @@ RobotDescription ParseRobotDescription(const std::string& text, const std::strin
   if (!j.is_object()) throw InputError(source + ": expected a JSON object (a robot description)");
   static const std::set<std::string> kKeys{"format",        "name",          "urdf",          "hands",
                                            "head_camera",   "base_joints",   "joint_weights", "locked_joints",
-                                           "ignored_pairs", "rest_posture",  "description",   "joint_groups"};
+                                           "ignored_pairs", "rest_posture",  "description",   "joint_groups",
+                                           "frames"};
   for (auto it = j.begin(); it != j.end(); ++it)
     if (!kKeys.count(it.key())) throw InputError(source + ": unknown field \"" + it.key() + "\"");
   if (!j.contains("format") || j["format"] != "motif.robot/1")
@@ -89,12 +116,39 @@ RobotDescription ParseRobotDescription(const std::string& text, const std::strin
     const std::string where = Field(source, "hands") + "[" + std::to_string(i) + "]";
     if (!h.is_object()) throw InputError(where + ": expected {\"name\", \"grasp_frame\"}");
     for (auto it = h.begin(); it != h.end(); ++it)
-      if (it.key() != "name" && it.key() != "grasp_frame")
-        throw InputError(where + ": unknown field \"" + it.key() + "\" (expected name, grasp_frame)");
+      if (it.key() != "name" && it.key() != "grasp_frame" && it.key() != "reach")
+        throw InputError(where + ": unknown field \"" + it.key() + "\" (expected name, grasp_frame, reach)");
     if (!h.contains("name") || !h.contains("grasp_frame")) throw InputError(where + ": needs \"name\" and \"grasp_frame\"");
     HandDescription hd{Str(h["name"], where + ": \"name\""), Str(h["grasp_frame"], where + ": \"grasp_frame\"")};
+    if (h.contains("reach")) hd.reach = ParseHandReach(Str(h["reach"], where + ": \"reach\""), where + ": \"reach\"");
     if (d.FindHand(hd.name)) throw InputError(where + ": hand \"" + hd.name + "\" named twice");
     d.hands.push_back(hd);
+  }
+  if (j.contains("frames")) {
+    const json& f = j["frames"];
+    const std::string where = Field(source, "frames");
+    if (!f.is_array()) throw InputError(where + ": expected [{\"name\", \"parent\", \"xyz\", \"rpy\"}, ...]");
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      const std::string w = where + "[" + std::to_string(i) + "]";
+      if (!f[i].is_object()) throw InputError(w + ": expected {\"name\", \"parent\", \"xyz\", \"rpy\"}");
+      for (auto it = f[i].begin(); it != f[i].end(); ++it)
+        if (it.key() != "name" && it.key() != "parent" && it.key() != "xyz" && it.key() != "rpy")
+          throw InputError(w + ": unknown field \"" + it.key() + "\" (expected name, parent, xyz, rpy)");
+      if (!f[i].contains("name") || !f[i].contains("parent")) throw InputError(w + ": needs \"name\" and \"parent\"");
+      FrameDescription fd;
+      fd.name = Str(f[i]["name"], w + ": \"name\"");
+      fd.parent = Str(f[i]["parent"], w + ": \"parent\"");
+      if (f[i].contains("xyz")) fd.X_PF.translation() = Triple(f[i]["xyz"], w + ": \"xyz\"");
+      if (f[i].contains("rpy")) {
+        const Vec3 rpy = Triple(f[i]["rpy"], w + ": \"rpy\"");  // as in URDF: Rz(yaw) Ry(pitch) Rx(roll)
+        fd.X_PF.linear() = (Eigen::AngleAxisd(rpy[2], Vec3::UnitZ()) * Eigen::AngleAxisd(rpy[1], Vec3::UnitY()) *
+                            Eigen::AngleAxisd(rpy[0], Vec3::UnitX()))
+                               .toRotationMatrix();
+      }
+      for (const FrameDescription& other : d.frames)
+        if (other.name == fd.name) throw InputError(w + ": frame '" + fd.name + "' named twice");
+      d.frames.push_back(fd);
+    }
   }
   if (j.contains("head_camera")) d.head_camera = Str(j["head_camera"], Field(source, "head_camera"));
   if (j.contains("base_joints")) d.base_joints = Strings(j["base_joints"], Field(source, "base_joints"));
@@ -160,6 +214,20 @@ std::shared_ptr<const Robot> LoadRobot(RobotDescription description) {
   r->model = LoadUrdf(description.urdf);
   r->description = std::move(description);
   const RobotDescription& d = r->description;
+  for (const FrameDescription& f : d.frames) {
+    const std::string where = Field(d.source, "frames") + ": '" + f.name + "'";
+    if (r->model.FindBody(f.name) >= 0) throw InputError(where + ": " + d.urdf + " already has a body of that name");
+    const int parent = r->model.FindBody(f.parent);
+    if (parent < 0) throw InputError(where + ": parent '" + f.parent + "' is not a body of " + d.urdf);
+    if (r->model.body(parent).is_object) throw InputError(where + ": parent '" + f.parent + "' is an object");
+    Body b;
+    b.name = f.name;
+    b.parent = parent;
+    b.joint.name = f.name + "_joint";
+    b.joint.type = JointType::kFixed;
+    b.joint.X_PJ = f.X_PF;
+    r->model.AddBody(std::move(b));
+  }
   const Model& m = r->model;
   for (const HandDescription& h : d.hands)
     if (m.FindBody(h.grasp_frame) <= 0)

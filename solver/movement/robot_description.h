@@ -7,9 +7,17 @@
 ///   "name":          text                                                 (default: file stem)
 ///   "urdf":          path of the URDF (required); "${MOTIF_SHARED_DIR}/…" is the shared folder
 ///                    beside the checkout (environment variable MOTIF_SHARED_DIR, else the build's)
-///   "hands":         [{"name": "left", "grasp_frame": "<body>"}, …]      (at least one; the
-///                    first is the default hand; "grasp_frame" is the body whose frame goes onto
-///                    an object's grasp frame: z = approach direction, y = jaw opening)
+///   "hands":         [{"name": "left", "grasp_frame": "<body>", "reach": "pose"}, …] (at least
+///                    one; the first is the default hand; "grasp_frame" is the body whose frame
+///                    goes onto an object's grasp frame: z = approach direction, y = jaw opening;
+///                    "reach" says how the preparatory reach does that: "pose" (default: position
+///                    and orientation, 6-D) or "position_axis" (position and the approach axis z
+///                    onto the object grasp frame's z, 4-D: the turn about z is left free, for
+///                    arms with fewer than six joints, such as Unitree H1's 4-DOF arms)
+///   "frames":        [{"name": "<new body>", "parent": "<body>", "xyz": [x, y, z],
+///                    "rpy": [r, p, y]}, …]  fixed frames added to the URDF's tree (no mass, no
+///                    shapes), e.g. a grasp point at the end of an arm that has no hand link;
+///                    hands, the head camera and ignored pairs may name them
 ///   "head_camera":   "<body>"   the camera frame the gaze task points at L1 (optional)
 ///   "base_joints":   ["<joint>", …] the joints of a mobile or floating base (optional; for
 ///                    reports and requests that lock the base)
@@ -32,9 +40,25 @@
 
 namespace motif::movement {
 
+/// How the preparatory reach puts a hand's grasp frame onto an object's grasp frame.
+enum class HandReach {
+  kPose,          ///< position and orientation (6-D)
+  kPositionAxis,  ///< position and the approach axis z (4-D: the turn about z is free)
+};
+/// "pose", "position_axis"; and back (InputError naming the valid ones and `where`).
+const char* HandReachName(HandReach reach);
+HandReach ParseHandReach(const std::string& name, const std::string& where);
+
 struct HandDescription {
   std::string name;         ///< what requests call it ("left", "right", …)
-  std::string grasp_frame;  ///< body of the URDF
+  std::string grasp_frame;  ///< body of the URDF (or of "frames")
+  HandReach reach = HandReach::kPose;
+};
+
+/// A fixed frame added to the URDF's tree: body `name` hanging from `parent` at X_PF.
+struct FrameDescription {
+  std::string name, parent;
+  Iso3 X_PF = Iso3::Identity();
 };
 
 struct RobotDescription {
@@ -42,6 +66,7 @@ struct RobotDescription {
   std::string source;                                  ///< file it came from (for messages)
   std::string urdf;                                    ///< URDF path (resolved)
   std::vector<HandDescription> hands;                  ///< first: the default hand
+  std::vector<FrameDescription> frames;                ///< added to the URDF model at load
   std::string head_camera;                             ///< empty: no gaze task
   std::vector<std::string> base_joints;
   std::map<std::string, double> joint_weights;
@@ -81,7 +106,7 @@ struct Robot {
   int Joint(const std::string& name, const std::string& what) const;
 };
 
-/// Loads the URDF of `description` and checks the description's names against it.
+/// Loads the URDF of `description`, adds its frames and checks the description's names against it.
 std::shared_ptr<const Robot> LoadRobot(RobotDescription description);
 /// From a description file (.json) or a bare URDF (anything else).
 std::shared_ptr<const Robot> LoadRobot(const std::string& path);

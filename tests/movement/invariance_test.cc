@@ -1,13 +1,16 @@
 // Invariance (issue 10): one stack primitive, learnt once from left-hand demonstrations with
 // L2's axial task frame, reproduced with L2 turned about its axis, in mirrored scenes with the
-// right hand; every result "usable" (converged after the re-check). The bimanual case does not
-// hold yet (the right hand pushes L2 into the table): see the report of issue 10.
+// right hand, and bimanually (L2 in the right hand, held upright and lifted off the table by the
+// movement's "l2_height" task); every result "usable" (converged after the re-check, which also
+// checks L2 against the table and each carried cup against the other hand).
 #include "model/scene.h"
+#include "service/movement_request.h"
 #include "solver/learning/primitive.h"
 #include "solver/movement/movement.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -102,6 +105,43 @@ TEST(Invariance, MirroredScenesWithTheRightHand) {
     ExpectUsable(r);
     EXPECT_LE(Term(r, "imitation"), 1.5 * Term(l, "imitation")) << name;
   }
+}
+
+TEST(Invariance, BothHandsKeepL2AboveTheTable) {
+  // The shipped request as `motif solve` runs it (Ipopt).
+  const MovementRequest request = LoadRequest(Source("service/requests/bimanual_stack.json"));
+  Movement m(ToSpec(request));
+  const MovementResult r = m.Solve();
+  ExpectUsable(r);
+  const auto& tasks = m.problem().setup().controller->tasks();
+  EXPECT_TRUE(std::any_of(tasks.begin(), tasks.end(), [](const auto& t) { return t->name() == "l2_height"; }));
+  // L1 ends on L2 (the final task value at the primitive's last mean).
+  const int T = static_cast<int>(r.x.cols()) - 1;
+  EXPECT_LT((r.x.col(T) - r.mean.col(T)).norm(), 0.01) << r.x.col(T).transpose();
+}
+
+TEST(Invariance, EachCarriedCupIsCheckedAgainstTheOtherHand) {
+  // The red cup (L1, left hand) 1.5 cm beside the blue one (L2, right hand): at the start the
+  // hands' fingers are between the cups, closer than the clearance to the other hand's cup. Not
+  // an intended contact (those are with objects only), so the re-check names that pair.
+  Scene scene = LoadScene(Source("model/assets/scenes/bimanual_stack.json"));
+  Vec3 blue = Vec3::Zero();
+  for (const SceneObject& o : scene.objects)
+    if (o.name == "cup_blue") blue = o.X_PO.translation();
+  for (SceneObject& o : scene.objects)
+    if (o.name == "cup_red") o.X_PO.translation() = blue + Vec3(0.0, 0.085, 0.0);
+  MovementSpec s = Spec(scene);
+  s.attach = {{"cup_blue", "right"}};
+  Movement m(s);
+  const ClearanceFinding f = m.CheckClearance(m.q_start());
+  ASSERT_TRUE(f.checked);
+  EXPECT_LT(f.distance, f.required) << f.body_a << "–" << f.body_b;
+  EXPECT_FALSE(f.contact);
+  const bool red_by_right = (f.body_a == "cup_red" || f.body_b == "cup_red") &&
+                            (f.body_a.rfind("right_", 0) == 0 || f.body_b.rfind("right_", 0) == 0);
+  const bool blue_by_left = (f.body_a == "cup_blue" || f.body_b == "cup_blue") &&
+                            (f.body_a.rfind("left_", 0) == 0 || f.body_b.rfind("left_", 0) == 0);
+  EXPECT_TRUE(red_by_right || blue_by_left) << f.body_a << "–" << f.body_b << ": " << f.distance;
 }
 
 }  // namespace

@@ -78,6 +78,41 @@ TEST(RobotDescription, BadDescriptionsAreNamed) {
   ExpectInputError([&] { parse(R"({"format": "motif.robot/1", "urdf": "../nothing.urdf",
                                    "hands": [{"name": "left", "grasp_frame": "left_grasp"}]})"); },
                    "nothing.urdf");
+  // Hands' reach and added frames (H1's handless arms, robot_description.h).
+  ExpectInputError([&] { parse(R"({"format": "motif.robot/1", "urdf": "../humanoid.urdf",
+                                   "hands": [{"name": "left", "grasp_frame": "left_grasp", "reach": "wave"}]})"); },
+                   "wave");
+  ExpectInputError([&] { parse(R"({"format": "motif.robot/1", "urdf": "../humanoid.urdf",
+                                   "frames": [{"name": "tip", "parent": "left_elbow_pad"}],
+                                   "hands": [{"name": "left", "grasp_frame": "tip"}]})"); },
+                   "left_elbow_pad");
+  ExpectInputError([&] { parse(R"({"format": "motif.robot/1", "urdf": "../humanoid.urdf",
+                                   "frames": [{"name": "left_hand", "parent": "left_forearm"}],
+                                   "hands": [{"name": "left", "grasp_frame": "left_grasp"}]})"); },
+                   "already has a body");
+  ExpectInputError([&] { parse(R"({"format": "motif.robot/1", "urdf": "../humanoid.urdf",
+                                   "frames": [{"name": "tip", "parent": "left_forearm", "xyz": [0, 0]}],
+                                   "hands": [{"name": "left", "grasp_frame": "tip"}]})"); },
+                   "xyz");
+}
+
+TEST(RobotDescription, FramesAreAddedAndReachIsRead) {
+  const std::string dir = std::filesystem::path(DefaultRobotDescriptionPath()).parent_path().string();
+  const auto robot = LoadRobot(ParseRobotDescription(R"({"format": "motif.robot/1", "urdf": "../humanoid.urdf",
+      "frames": [{"name": "left_tip", "parent": "left_forearm", "xyz": [0.1, 0, 0], "rpy": [0, 1.5707963267948966, 0]}],
+      "hands": [{"name": "left", "grasp_frame": "left_tip", "reach": "position_axis"}, {"name": "right", "grasp_frame": "right_grasp"}]})",
+                                                     "tip.json", dir));
+  EXPECT_EQ(robot->description.hands[0].reach, HandReach::kPositionAxis);
+  EXPECT_EQ(robot->description.hands[1].reach, HandReach::kPose);
+  const int tip = robot->HandBody("left");
+  EXPECT_EQ(robot->model.body(tip).name, "left_tip");
+  EXPECT_EQ(robot->model.body(robot->model.body(tip).parent).name, "left_forearm");
+  Data data(robot->model);
+  ForwardKinematics(robot->model, data, Eigen::VectorXd::Zero(robot->model.nq()));
+  const int forearm = robot->model.BodyIndex("left_forearm");
+  const Iso3 X = data.X_WB[forearm].inverse() * data.X_WB[tip];
+  EXPECT_LT((X.translation() - Vec3(0.1, 0, 0)).norm(), 1e-12);
+  EXPECT_LT((X.linear() * Vec3::UnitZ() - Vec3::UnitX()).norm(), 1e-12);  // z along the forearm's x
 }
 
 TEST(Movement, SharedRobotIsNotModified) {

@@ -1,6 +1,7 @@
 #include "service/batch/bench.h"
 
 #include "model/error.h"
+#include "model/safe_io.h"
 #include "service/batch/ompl_log.h"
 #include "service/batch/remote.h"
 #include "service/batch/report.h"
@@ -71,11 +72,7 @@ std::string Now() {
   return buf;
 }
 
-void WriteText(const std::string& text, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw InputError("--out: cannot write '" + path + "'");
-  out << text;
-}
+void WriteText(const std::string& text, const std::string& path) { WriteFileAtomic(path, text, "--out"); }
 
 }  // namespace
 
@@ -140,53 +137,122 @@ int RunBenchmark(const BenchOptions& o) {
     for (std::size_t v = 0; v < variants.size(); ++v)
       for (int k = 0; k < o.repeat; ++k) runs.push_back({r, v, k});
 
+  // Rows are appended to runs.partial.jsonl as they finish (completion order), so a long run
+  // shows how far it got and a killed one can go on with --resume; its first line names the
+  // benchmark, and a resume of another benchmark is refused.
+  const fs::path out(o.out);
+  const fs::path partial = out / "runs.partial.jsonl";
+  json header{{"motif_bench", {{"requests", names},
+                               {"variants", [&] {
+                                  json v = json::array();
+                                  for (const Variant& x : variants) v.push_back(x.name);
+                                  return v;
+                                }()},
+                               {"repeat", o.repeat},
+                               {"time_limit", o.time_limit},
+                               {"via_dds", o.via_dds}}}};
+  std::vector<json> records(runs.size());
+  std::vector<bool> have(runs.size(), false);
+  std::size_t resumed = 0;
+  if (o.resume && fs::exists(partial)) {
+    std::ifstream in(partial);
+    std::string line;
+    bool first = true;
+    while (std::getline(in, line)) {
+      json rec = json::parse(line, nullptr, /*allow_exceptions=*/false);
+      if (first) {
+        first = false;
+        if (rec != header)
+          throw InputError("--resume: " + partial.string() +
+                           " belongs to another benchmark (requests, variants, repeat, time limit or --via-dds "
+                           "differ); expected " + header.dump());
+        continue;
+      }
+      if (rec.is_discarded() || !rec.is_object()) continue;  // a line cut short when the run was killed
+      const auto name = std::find(names.begin(), names.end(), rec.value("request", std::string()));
+      for (std::size_t i = 0; i < runs.size() && name != names.end(); ++i)
+        if (!have[i] && runs[i].request == std::size_t(name - names.begin()) &&
+            variants[runs[i].variant].name == rec.value("variant", std::string()) &&
+            runs[i].repeat == rec.value("repeat", -1)) {
+          records[i] = rec;
+          have[i] = true;
+          ++resumed;
+          break;
+        }
+    }
+  }
+  std::vector<std::size_t> todo;
+  for (std::size_t i = 0; i < runs.size(); ++i)
+    if (!have[i]) todo.push_back(i);
+  std::ofstream rows;
+  {
+    // Rewritten from what is kept: a resumed file loses its cut-short lines and duplicates.
+    rows.open(partial, std::ios::trunc);
+    rows << header.dump() << "\n";
+    for (std::size_t i = 0; i < runs.size(); ++i)
+      if (have[i]) rows << records[i].dump() << "\n";
+    rows.flush();
+    if (!rows) throw InputError("--out: cannot write '" + partial.string() + "'");
+  }
+
   const std::string start_date = Now();
   const auto t0 = Clock::now();
-  Progress progress(runs.size(), o.progress);
+  Progress progress(todo.size(), o.progress);
   PoolOptions pool;
   pool.jobs = o.jobs;
-  pool.watchdog_s = [&](std::size_t i) {
-    const Run& run = runs[i];
+  pool.watchdog_s = [&](std::size_t k) {
+    const Run& run = runs[todo[k]];
     double limit = o.time_limit > 0 ? o.time_limit : requests[run.request].solver.time_limit;
     if (limit <= 0) limit = 600;
     return 2.0 * limit * variants[run.variant].starts + 60.0;
   };
-  pool.on_done = [&](std::size_t, const json& rec) { progress.Done(!rec.value("success", false)); };
+  pool.on_done = [&](std::size_t, const json& rec) {
+    rows << rec.dump() << "\n";
+    rows.flush();
+    progress.Done(!rec.value("success", false));
+  };
   pool.on_tick = [&] { progress.Draw(); };
-  std::vector<json> records;
+  std::vector<json> fresh;
   if (o.via_dds) {
     std::vector<RemoteRun> remote;
-    for (std::size_t i = 0; i < runs.size(); ++i)
-      remote.push_back({ApplyVariant(requests[runs[i].request], variants[runs[i].variant], o.time_limit),
-                        variants[runs[i].variant].name, runs[i].repeat, pool.watchdog_s(i)});
-    records = RunRemote(remote, o.domain, o.jobs, 30.0, pool);
+    for (std::size_t k = 0; k < todo.size(); ++k) {
+      const Run& run = runs[todo[k]];
+      remote.push_back({ApplyVariant(requests[run.request], variants[run.variant], o.time_limit),
+                        variants[run.variant].name, run.repeat, pool.watchdog_s(k)});
+    }
+    fresh = RunRemote(remote, o.domain, o.jobs, 30.0, pool);
   } else {
-    records = RunPool(
-        runs.size(),
-        [&](std::size_t i) {
-          const Run& run = runs[i];
+    fresh = RunPool(
+        todo.size(),
+        [&](std::size_t k) {
+          const Run& run = runs[todo[k]];
           return RunOne(requests[run.request], variants[run.variant], run.repeat, o.time_limit);
         },
-        [&](std::size_t i, const std::string& message) {
-          const Run& run = runs[i];
+        [&](std::size_t k, const std::string& message) {
+          const Run& run = runs[todo[k]];
           return LostRecord(names[run.request], variants[run.variant].name, run.repeat, message);
         },
         pool);
   }
+  for (std::size_t k = 0; k < todo.size(); ++k) records[todo[k]] = std::move(fresh[k]);
+  rows.close();
   progress.Finish();
   const double total_time = std::chrono::duration<double>(Clock::now() - t0).count();
 
-  const fs::path out(o.out);
   WriteResultsCsv(records, (out / "results.csv").string());
   {
-    std::ofstream jl(out / "runs.jsonl");
-    for (const json& r : records) jl << r.dump() << "\n";
+    std::string jl;
+    for (const json& r : records) jl += r.dump() + "\n";
+    WriteText(jl, (out / "runs.jsonl").string());
   }
+  fs::remove(partial, ec);
   const auto summaries = Summarise(records, variants);
   std::string md = "# motif bench\n\n";
   md += std::to_string(requests.size()) + " requests × " + std::to_string(variants.size()) + " variants × " +
         std::to_string(o.repeat) + " repeats = " + std::to_string(records.size()) + " runs, " +
         std::to_string(o.jobs) + " worker processes, " + Clock2(total_time) + " wall time, started " + start_date +
+        (resumed ? " (resumed: " + std::to_string(resumed) + " runs from an earlier invocation, not in the wall time)"
+                 : std::string()) +
         ".\n\n";
   md += "Success = converged and, re-checked on the trajectory, clearance ≥ the request's and every joint inside "
         "its limits. Times are solver wall times (all runs), CPU the worker process's user + system time; median cost over runs with a finite cost; best cost "

@@ -17,6 +17,7 @@ struct BenchOptions {
   double time_limit = 0.0;             ///< > 0: replaces every request's solver time limit
   std::string out;
   int plot_requests = 4;
+  bool resume = false;                 ///< keep the rows of out/runs.partial.jsonl, run only the rest
   bool progress = true;                ///< a progress bar on stderr when it is a terminal
 };
 

@@ -28,11 +28,15 @@ Runner Setup(CLI::App& app) {
   app.add_option("--domain", o->domain, "DDS domain id for --via-dds")->capture_default_str();
   app.add_option("--time-limit", o->time_limit, "solver time limit per start, s (default: the request's)");
   app.add_option("--out", o->out, "output directory (created)")->required();
+  app.add_flag("--resume", o->resume,
+               "go on with an interrupted benchmark of the same requests and variants: keep the rows of "
+               "--out/runs.partial.jsonl and run only the rest");
   app.add_option("--plot-requests", o->plot_requests, "requests shown in convergence.svg")->capture_default_str();
   app.footer(
       "Writes results.csv, summary.md, variants.svg, convergence.svg, benchmark.log (OMPL benchmark log for\n"
       "ompl_benchmark_statistics) and runs.jsonl into --out. Exit status 0 when every run has a row (failed runs\n"
-      "included), 2 for bad input.");
+      "included), 2 for bad input. While it runs, every finished row is appended to runs.partial.jsonl\n"
+      "(completion order; removed when the outputs are written), so `wc -l` shows how far it got.");
   return [o, solvers] {
     o->solvers = SplitList(*solvers);
     return batch::RunBenchmark(*o);

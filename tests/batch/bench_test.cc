@@ -442,6 +442,68 @@ TEST_F(BenchCli, ViaDdsAgreesWithLocalWorkers) {
       EXPECT_EQ(r[i].at(c), l[i].at(c)) << c;
 }
 
+// Rows reach runs.partial.jsonl as they finish: a benchmark killed after its first row keeps
+// that row, and --resume runs only the rest (the kept row is not solved again) and gives the
+// table an uninterrupted run gives. A resume of another benchmark is refused.
+TEST_F(BenchCli, KilledBenchmarkResumesFromItsFinishedRows) {
+  const std::string set = Generate(1, 5, Path("set"), 10);
+  const std::string out = Path("out");
+  const fs::path partial = fs::path(out) / "runs.partial.jsonl";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    // lbfgs first (fast), then a slow finite-difference run that is killed.
+    execl(MOTIF_EXE, MOTIF_EXE, "bench", "--requests", set.c_str(), "--solvers", "lbfgs,slsqp/fd,mma", "--jobs", "1",
+          "--time-limit", "30", "--out", out.c_str(), nullptr);
+    _exit(127);
+  }
+  auto lines = [&] {
+    std::ifstream in(partial);
+    std::vector<std::string> v;
+    for (std::string l; std::getline(in, l);) v.push_back(l);
+    return v;
+  };
+  for (int i = 0; i < 6000 && lines().size() < 2; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  std::vector<pid_t> workers;
+  {
+    std::ifstream in("/proc/" + std::to_string(pid) + "/task/" + std::to_string(pid) + "/children");
+    for (pid_t w; in >> w;) workers.push_back(w);
+  }
+  kill(pid, SIGKILL);
+  for (pid_t w : workers) kill(w, SIGKILL);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  const auto kept = lines();
+  ASSERT_GE(kept.size(), 2u) << "no row was written before the kill";
+  const json header = json::parse(kept[0]);
+  EXPECT_TRUE(header.contains("motif_bench")) << kept[0];
+  const json first = json::parse(kept[1]);
+  EXPECT_EQ(first.at("variant"), "lbfgs");
+  EXPECT_FALSE(fs::exists(fs::path(out) / "results.csv"));
+
+  // Another benchmark in the same directory is refused, naming the file.
+  RunResult r = Motif("bench --requests " + set + " --solvers lbfgs,mma --resume --out " + out);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("runs.partial.jsonl"), std::string::npos) << r.output;
+
+  r = Motif("bench --requests " + set + " --solvers lbfgs,slsqp/fd,mma --time-limit 30 --resume --out " + out);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(Read(fs::path(out) / "summary.md").find("resumed: " + std::to_string(kept.size() - 1) + " runs"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(partial));
+  const auto rows = ReadCsv(out + "/results.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0].at("variant"), "lbfgs");
+  EXPECT_EQ(rows[1].at("variant"), "slsqp/fd");
+  EXPECT_EQ(rows[2].at("variant"), "mma");
+  // The kept row is the one the killed run wrote, not a new solve.
+  std::ifstream jl(fs::path(out) / "runs.jsonl");
+  std::string line;
+  ASSERT_TRUE(std::getline(jl, line));
+  EXPECT_EQ(json::parse(line), first);
+  for (const auto& row : rows) EXPECT_NE(row.at("status"), "failed") << row.at("variant");
+}
+
 TEST_F(BenchCli, BadInputExitsWithStatusTwoNamingIt) {
   const std::string req = Source("service/requests/stack_left.json");
   RunResult r = Motif("bench --requests " + req + " --solvers ipopt,newton --out " + Path("o"));

@@ -21,6 +21,7 @@ struct Context {
   Eigen::VectorXd x, grad, best_x;
   double best_f = INFINITY;
   std::vector<double> history;
+  double scale = 1.0;  // NLopt sees scale · f (SLSQP: see SolveNlopt); best_f and history are f
   std::string error;
   bool time_out = false, non_finite = false;
   std::exception_ptr exception;  // thrown by the problem: rethrown by SolveNlopt
@@ -37,13 +38,13 @@ double Objective(unsigned n, const double* x, double* grad, void* data) {
   c->x = Eigen::Map<const Eigen::VectorXd>(x, n);
   try {
     const double f = c->problem->Evaluate(c->x, grad ? &c->grad : nullptr);
-    if (grad) Eigen::Map<Eigen::VectorXd>(grad, n) = c->grad;
+    if (grad) Eigen::Map<Eigen::VectorXd>(grad, n) = c->scale * c->grad;
     if (f < c->best_f) {
       c->best_f = f;
       c->best_x = c->x;
     }
     if (c->record) c->history.push_back(c->best_f);
-    return f;
+    return c->scale * f;
   } catch (const NonFiniteCost& e) {
     c->error = e.what();
     c->non_finite = true;
@@ -74,16 +75,31 @@ SolveResult SolveNlopt(Problem& problem, const Eigen::VectorXd& x0, const Solver
   opt.set_maxeval(options.max_iterations);
   if (options.time_limit > 0) opt.set_maxtime(options.time_limit);
   opt.set_ftol_rel(options.tolerance);
+  const auto start = std::chrono::steady_clock::now();
+  Context ctx{&problem, options.record_history, options.time_limit, start, {}, {}, x0, INFINITY, {}, 1.0, {}, false, false, {}};
+  // SLSQP starts its quasi-Newton model at the identity, so its first step is −∇f clipped to the
+  // bounds. With the collision hinge at a start in contact the gradient is large (|∇f| ~ 1e4 on
+  // stack_obstacle), and that step's line search failed five times and gave up at the start
+  // (NLopt then reports FTOL_REACHED). SLSQP therefore minimises f / max(1, |∇f(x0)|): one
+  // evaluation at x0 (counted), the same minimiser; ftol_abs is scaled with it.
+  if (options.name == "slsqp") {
+    Eigen::VectorXd g0(n);
+    try {
+      const double f0 = problem.Evaluate(x0, &g0);
+      if (f0 < ctx.best_f) ctx.best_f = f0, ctx.best_x = x0;
+      if (std::isfinite(g0.norm())) ctx.scale = 1.0 / std::max(1.0, g0.norm());
+    } catch (const NonFiniteCost&) {
+      // left to the solve, which reports it as usual
+    }
+  }
   for (const auto& [key, value] : options.extra) {
     // Validated against the allow-list already (backend.cc).
     const double v = std::strtod(value.c_str(), nullptr);
     if (key == "xtol_rel") opt.set_xtol_rel(v);
     if (key == "xtol_abs") opt.set_xtol_abs(v);
-    if (key == "ftol_abs") opt.set_ftol_abs(v);
+    if (key == "ftol_abs") opt.set_ftol_abs(v * ctx.scale);
     if (key == "initial_step") opt.set_initial_step(v);
   }
-  const auto start = std::chrono::steady_clock::now();
-  Context ctx{&problem, options.record_history, options.time_limit, start, {}, {}, x0, INFINITY, {}, {}, false, false, {}};
   opt.set_min_objective(Objective, &ctx);
   std::vector<double> x(x0.data(), x0.data() + n);
   double f = NAN;

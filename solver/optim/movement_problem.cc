@@ -69,6 +69,10 @@ Eigen::MatrixXd MovementProblem::Unflatten(const Eigen::VectorXd& theta) const {
 }
 
 bool MovementProblem::has_hessian_model() const {
+  // Finite-difference gradients mean no analytic derivative information at all: Ipopt falls back
+  // to its limited-memory Hessian and lm to its damped-BFGS model. (The model's sensitivities
+  // also need the per-step record, which only the adjoint's rollouts keep.)
+  if (setup_.gradient != GradientMode::kAdjoint) return false;
   const int nq = setup_.controller->nq();
   for (const auto& t : setup_.state_terms)
     if (t.term->num_roots(setup_.controller->model()) < 0) return false;
@@ -217,10 +221,7 @@ double MovementProblem::DoEvaluateWithModel(const Eigen::VectorXd& theta, Eigen:
     B = B_.selfadjointView<Eigen::Lower>();
     return f;
   }
-  DoEvaluate(theta, &grad);  // central differences, then the model at θ
-  const double f = Run(theta, false, true);
-  B = B_.selfadjointView<Eigen::Lower>();
-  return f;
+  throw std::logic_error("movement problem '" + setup_.name + "': no second-order model with finite-difference gradients");
 }
 
 void MovementProblem::GaussNewtonRoots(const Eigen::VectorXd& theta, Eigen::VectorXd& rho, Eigen::MatrixXd& J_rho) {

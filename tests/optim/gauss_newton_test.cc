@@ -12,6 +12,7 @@
 #include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -91,6 +92,21 @@ TEST_P(GaussNewton, RootsGiveTheCostAndTheirJacobianMatchesCentralDifferences) {
   // The model's gradient 2 J_ρᵀ ρ against the exact (adjoint) one.
   const double err_g = (2.0 * J_fast.transpose() * rho - g).norm() / g.norm();
   std::printf("%s: Gauss-Newton gradient 2 J_rho^T rho vs adjoint: relative %.3g\n", request.name.c_str(), err_g);
+}
+
+// With finite-difference gradients the problem offers no analytic model (its rollouts keep no
+// per-step record), so Ipopt runs with its limited-memory Hessian instead of failing on the first
+// EvaluateWithModel (the bench variant ipopt-fd was "invalid input" in every run).
+TEST(GaussNewtonModel, NoneWithFiniteDifferenceGradientsAndIpoptStillSolves) {
+  MovementRequest request = LoadRequest(std::string(MOTIF_SOURCE_DIR) + "/service/requests/stack_left.json");
+  request.gradient = opt::GradientMode::kFiniteDifference;
+  request.solver.name = "ipopt";
+  request.solver.max_iterations = 3;
+  auto session = BuildSession(request);
+  EXPECT_FALSE(session->problem->has_hessian_model());
+  const opt::SolveResult r = opt::Solve(*session->problem, session->problem->initial(), request.solver);
+  EXPECT_NE(r.status, opt::SolveStatus::kFailed) << r.message;
+  EXPECT_TRUE(std::isfinite(r.cost)) << r.message;
 }
 
 INSTANTIATE_TEST_SUITE_P(Requests, GaussNewton, ::testing::ValuesIn(ShippedRequests()), [](const auto& param_info) {

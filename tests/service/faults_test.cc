@@ -1,5 +1,6 @@
 // Faults: 1000 malformed typed requests, a server killed (-9) mid-solve while another runs.
 #include "tests/service/support.h"
+#include "tests/support/sanitizers.h"
 
 #include <cmath>
 #include <cstdio>
@@ -131,7 +132,10 @@ TEST_F(ServiceTest, ThousandMalformedRequests) {
   std::printf("\n  by kind:");
   for (const auto& [k, n] : per_kind) std::printf(" %s %d;", k.c_str(), n);
   std::printf("\n  server RSS %ld kB before, %ld kB after\n", rss0, rss1);
-  EXPECT_LT(rss1 - rss0, 64 * 1024) << "server memory grew by more than 64 MB";
+  // Under AddressSanitizer freed memory waits in its quarantine (256 MB by default) instead of
+  // going back to the allocator, so RSS says nothing about a leak there; LeakSanitizer checks
+  // the server at its exit instead (.ci/sanitize).
+  if (!MOTIF_TEST_SANITIZED_ALLOCATOR) EXPECT_LT(rss1 - rss0, 64 * 1024) << "server memory grew by more than 64 MB";
 
   // The next valid request is answered correctly: as solved in this process.
   const auto ok = client.Wait(client.Submit(base), 60);
@@ -145,6 +149,11 @@ TEST_F(ServiceTest, ThousandMalformedRequests) {
   ASSERT_EQ(va.size(), vb.size());
   for (std::size_t k = 0; k < va.size(); ++k)
     for (std::size_t j = 0; j < va[k].size(); ++j) EXPECT_NEAR(va[k][j].get<double>(), vb[k][j].get<double>(), 1e-9);
+
+  // Stopped as an operator stops it, the server exits 0 (in .ci/sanitize, LeakSanitizer's
+  // check of everything the 1000 requests left behind runs at that exit and would change it).
+  kill(server, SIGTERM);
+  EXPECT_EQ(Wait(server, 60), 0) << "the server did not exit cleanly after SIGTERM (see its log)";
 }
 
 // kill -9 of the server solving a request while a second server runs: still answered.

@@ -422,10 +422,13 @@ TEST(CollisionMesh, BadFilesAndSkippedFormats) {
   }
   model.mutable_body(ia).collisions[0].mesh = dir + "/junk.stl";
   EXPECT_THROW(CollisionModel{model}, InputError);
+  // COLLADA is read (model/collada.h): a missing one is an error too; other formats are skipped.
   model.mutable_body(ia).collisions[0].mesh = dir + "/thing.dae";
+  EXPECT_THROW(CollisionModel{model}, InputError);
+  model.mutable_body(ia).collisions[0].mesh = dir + "/thing.obj";
   const CollisionModel cm(model);
   ASSERT_EQ(cm.skipped_shapes().size(), 1u);
-  EXPECT_NE(cm.skipped_shapes()[0].find("thing.dae"), std::string::npos);
+  EXPECT_NE(cm.skipped_shapes()[0].find("thing.obj"), std::string::npos);
   EXPECT_TRUE(cm.shapes().empty());
 }
 

@@ -67,7 +67,7 @@ class CollisionModel {
   int num_pairs() const { return static_cast<int>(pairs_.size()); }
   BodyRole role(int body) const { return roles_[body]; }
   int num_bodies() const { return static_cast<int>(roles_.size()); }
-  /// "body 'x' shape 2: mesh 'foo.dae': only STL is read" for every shape left out.
+  /// "body 'x' shape 2: mesh 'foo.obj': only STL and COLLADA (.dae) meshes are read" for every shape left out.
   const std::vector<std::string>& skipped_shapes() const { return shapes_->skipped(); }
 
   /// Index of the pair of bodies a and b (either order), or -1.

@@ -114,7 +114,7 @@ class ShapeSet {
   /// Shapes of body b: [body_first_shape(b), body_first_shape(b) + body_num_shapes(b)).
   int body_first_shape(int b) const { return body_first_[b]; }
   int body_num_shapes(int b) const { return body_num_[b]; }
-  /// "body 'x' shape 2: mesh 'foo.dae': only STL is read" for every shape left out.
+  /// "body 'x' shape 2: mesh 'foo.obj': only STL and COLLADA (.dae) meshes are read" for every shape left out.
   const std::vector<std::string>& skipped() const { return skipped_; }
 
  private:

@@ -731,4 +731,24 @@ double World::Distance(int body_a, int body_b) const {
   return best;
 }
 
+int World::RayTest(const Vec3& from, const Vec3& to, const std::vector<int>& ignore, double* fraction) const {
+  if (!from.allFinite() || !to.allFinite()) throw InputError("sim::World::RayTest: the ray's end points must be finite");
+  Impl& m = *impl_;
+  // Colliders move with the robot between steps only through Bullet's own update; a query
+  // right after construction or MoveObject needs the current bounding boxes.
+  m.world->updateAabbs();
+  btCollisionWorld::AllHitsRayResultCallback hits(ToBt(from), ToBt(to));
+  m.world->rayTest(ToBt(from), ToBt(to), hits);
+  int best = kNoHit;
+  double best_f = 2.0;
+  for (int i = 0; i < hits.m_collisionObjects.size(); ++i) {
+    const int b = m.BodyOf(hits.m_collisionObjects[i]);
+    if (std::find(ignore.begin(), ignore.end(), b) != ignore.end()) continue;
+    const double f = hits.m_hitFractions[i];
+    if (f < best_f) best_f = f, best = b;
+  }
+  if (fraction) *fraction = best == kNoHit ? 1.0 : best_f;
+  return best;
+}
+
 }  // namespace motif::sim

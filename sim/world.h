@@ -190,6 +190,13 @@ class World {
   /// Bullet's GJK/EPA closest-point query (negative: penetration depth). +inf if either has
   /// no shapes.
   double Distance(int body_a, int body_b) const;
+  /// The first body a straight ray from `from` to `to` (world, m) hits, by Bullet's ray test
+  /// against every collider (robot links, objects, table, floor; the 1 mm placeholders of
+  /// links without shapes are not hit), skipping the bodies in `ignore` (e.g. the camera's own
+  /// head). Returns the body index (-1: the floor) and sets *fraction to the hit's fraction of
+  /// the ray, or returns kNoHit. Throws InputError for a non-finite point.
+  static constexpr int kNoHit = -2;
+  int RayTest(const Vec3& from, const Vec3& to, const std::vector<int>& ignore = {}, double* fraction = nullptr) const;
   /// Joint torques (N m or N) of the last step under kTorque, per coordinate (masters only;
   /// zero before the first step and under kServo).
   Eigen::VectorXd JointTorques() const;

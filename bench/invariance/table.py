@@ -14,7 +14,8 @@ whole path, carried objects included, and every joint limit; solver/movement/mov
 
 Usage: python3 bench/invariance/table.py [--motif build/motif] [--solvers ipopt,lbfgs]
            [--rows obstacle,turn,mirror,bimanual,baxter,h1] [--out DIR]
-Prints a Markdown table; every result goes to DIR/runs.jsonl (default: a temporary directory).
+Prints a Markdown table; every result goes to DIR/runs.jsonl (default: a temporary directory), and
+DIR/margins.svg plots every run's re-check margin (distance − required of its tightest pair), by row.
 """
 import argparse, copy, json, math, os, random, subprocess, sys, tempfile, time
 
@@ -74,11 +75,48 @@ def failures(results):
     return '; '.join(sorted(set(f"{r['status']}: {r.get('message', '')[:100]}" for r in results if r['status'] != 'converged')))
 
 
+PLOT = {}
+
+
 def row(variation, solver, results, note=''):
+    PLOT.setdefault(variation, []).extend((solver, r['check']['distance'] - r['check']['required'])
+                                          if isinstance(r.get('check'), dict) else (solver, float('nan')) for r in results)
     ok = sum(r['status'] == 'converged' for r in results)
     im = [imitation(r) for r in results]
     print(f"| {variation} | {solver} | {ok}/{len(results)} | {tightest(results):+.4f} | "
           f"{min(im):.4f} – {max(im):.4f} | {note}{(' ' if note else '') + failures(results)} |", flush=True)
+
+
+def write_margin_plot(path, groups):
+    """groups: [(label, [(solver, margin_m), ...]), ...] -> an SVG strip chart, margins in cm, 0 marked."""
+    colours = {'ipopt': '#1f77b4', 'lbfgs': '#d62728'}
+    values = [m for _, runs in groups for _, m in runs if m == m]
+    if not values:
+        return
+    lo, hi = min(min(values), 0.0) * 100, max(values) * 100
+    lo, hi = lo - 0.1 * (hi - lo + 1e-9), hi + 0.1 * (hi - lo + 1e-9)
+    W, H, left, top, bottom, row_w = max(720, 140 + 100 * len(groups)), 380, 70, 50, 110, 100
+    y = lambda v: top + (hi - v) / (hi - lo) * (H - top - bottom)
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" font-family="sans-serif" font-size="11">',
+           f'<text x="{left}" y="18" font-size="13">re-check margin per run (cm): tightest pair distance − required; below 0 = not usable</text>',
+           f'<line x1="{left}" y1="{y(0):.1f}" x2="{W - 20}" y2="{y(0):.1f}" stroke="#888" stroke-dasharray="4,3"/>',
+           f'<line x1="{left}" y1="{top}" x2="{left}" y2="{H - bottom}" stroke="#000"/>']
+    for k in range(6):
+        v = lo + (hi - lo) * k / 5
+        out.append(f'<text x="{left - 6}" y="{y(v) + 4:.1f}" text-anchor="end">{v:.3g}</text>')
+    for g, (label, runs) in enumerate(groups):
+        x0 = left + 20 + g * row_w
+        for i, (solver, m) in enumerate(runs):
+            if m != m:
+                continue
+            x = x0 + (10 if solver == 'ipopt' else 40) + (i % 10) * 2
+            out.append(f'<circle cx="{x}" cy="{y(m * 100):.1f}" r="3" fill="{colours.get(solver, "#2ca02c")}" fill-opacity="0.7"/>')
+        out.append(f'<text transform="translate({x0 + 30},{H - bottom + 12}) rotate(30)">{label}</text>')
+    for i, (solver, c) in enumerate(colours.items()):
+        out.append(f'<circle cx="{left + 10 + 70 * i}" cy="34" r="4" fill="{c}"/><text x="{left + 18 + 70 * i}" y="38">{solver}</text>')
+    out.append('</svg>')
+    with open(path, 'w') as f:
+        f.write('\n'.join(out) + '\n')
 
 
 def rpy(o):
@@ -190,6 +228,10 @@ def main():
             res = [run.solve(r, solver, r['name']) for r in reqs]
             row(f'{robot}: {robot}_stack, {robot}_stack_obstacle', solver, res,
                 'imitation ' + ', '.join(f'{imitation(r):.3f}' for r in res) + '.')
+    short = {v: v.split(' (')[0].split(':')[0].replace(' with the obstacle', '').replace('cup_blue turned 0/90/180/270°', 'L2 turned')
+             .replace('right hand, mirrored scenes', 'mirrored, right hand') for v in PLOT}
+    write_margin_plot(os.path.join(out, 'margins.svg'), [(short[v], runs) for v, runs in PLOT.items()])
+    print(f'\nplot: {out}/margins.svg')
 
 
 if __name__ == '__main__':

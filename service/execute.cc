@@ -90,11 +90,25 @@ struct Phase {
   double start = 0.0, end = 0.0;
 };
 
+// The active leaf of the chart and what it runs.
+struct ActiveNode {
+  const ChartNode* node = nullptr;
+  double entered = 0.0;    // sim time
+  double duration = 0.0;   // planned length (s) behind target_reached
+  std::unique_ptr<Controller> c;             // reach, place, retract
+  Controller* session_c = nullptr;           // imitate: the session's controller
+  std::function<Eigen::MatrixXd()> targets;  // reach: re-read from the objects every step
+  bool done = false;       // the node's own movement has nothing left to do (instant nodes)
+  bool holding = false;    // imitate: waiting for the optimiser
+  bool moving = false;     // imitate: the movement runs
+  double move_start = 0.0;
+};
+
 // Everything one execution needs, stepping the controller and the world together.
 class Runner {
  public:
-  Runner(MovementSession& s, const ExecuteOptions& o, json* record)
-      : s_(s), model_(*s.model), o_(o), record_(record), data_(model_) {}
+  Runner(MovementSession& s, const ExecuteOptions& o, json* record, const StateChart& chart, const ChartHooks& hooks)
+      : s_(s), model_(*s.model), o_(o), record_(record), chart_(chart), hooks_(hooks), data_(model_) {}
 
   json Run(const Eigen::MatrixXd& vias);
 
@@ -102,23 +116,47 @@ class Runner {
   void RestoreSceneSchema();
   void UpdateObjectsFromWorld();
   void ControlStep(Controller& c, const std::string& phase);
-  void RunPhase(Controller& c, const std::string& name, double duration);
-  void Hold(const std::string& name, double duration);
+  void HoldStep(const std::string& name);
   void Observe(const std::string& phase, const Eigen::VectorXd& q_cmd);
   double Clearance();
   double Placement(Eigen::VectorXd* x);
   void ApplyPerturbations();
+  void AfterStep();
+
+  // The chart.
+  void Event(json e);
+  void Enter(const std::string& name);
+  void EnterLeaf(const ChartNode& n);
+  void LeaveLeaf();
+  void StepActive();
+  bool Fires(const ChartNode& n, const ChartTransition& t);
+  int Body(const std::string& linked) const;
+  int Carrier(int object) const;
+  std::unique_ptr<Controller> ReachController(const ChartNode& n, std::function<Eigen::MatrixXd()>* targets,
+                                              std::vector<double>* times);
+  void Predict(const ChartNode& from);
+  void StartImitation(const ImitationChoice& choice);
+  void RecordImitation();
+  void Grasp(const ChartNode& n);
+  void Release(const ChartNode& n);
+  void StartPlace(const ChartNode& n);
+  void StartRetract(const ChartNode& n);
+  void Abort(const std::string& why);
+  json ImitationJson() const;
 
   MovementSession& s_;
   Model& model_;
   const ExecuteOptions& o_;
   json* record_;
+  const StateChart& chart_;
+  const ChartHooks& hooks_;
   Data data_;
   std::unique_ptr<sim::World> world_;
   int substeps_ = 10;
   int l1_ = 0, l2_ = 0;
   std::vector<std::pair<int, int>> attach_;  // (object, carrier) at the start of the movement
   std::vector<std::pair<int, int>> grasps_;  // (object, robot carrier): physical grasps
+  std::set<int> grasped_, released_;         // objects grasped / released by the chart so far
   std::set<int> obstacles_;                  // clearance bodies (objects)
   std::vector<int> grippers_;                // coordinates held by the execution (none: as planned)
   std::vector<bool> tracked_;                // coordinates in the tracking error
@@ -134,6 +172,24 @@ class Runner {
   double min_margin_ = std::numeric_limits<double>::infinity();
   json frames_ = json::array();
   json events_ = json::array();
+  // Chart state.
+  const Eigen::MatrixXd* given_vias_ = nullptr;
+  ActiveNode active_;
+  std::set<std::string> pending_;            // events fired since the last transition check
+  std::size_t contact_seen_ = 0;             // world events already turned into chart events
+  std::vector<sim::ContactEvent> new_contacts_;
+  json chart_events_ = json::array();
+  std::string final_node_, abort_why_;
+  bool finished_ = false, answer_seen_ = false, request_sent_ = false, critical_ = false;
+  double stall_ = 0.0;
+  double reach_error_ = 0.0;
+  std::string imitation_source_;
+  int l2_holder_ = -1;
+  double l2_height_ = 0.0;
+  Eigen::Vector3d final_target_ = Eigen::Vector3d::Zero();
+  std::shared_ptr<CollisionCost> move_collision_;
+  std::vector<double> imit_t_, imit_maha_;
+  std::vector<Eigen::VectorXd> imit_x_, imit_mu_, imit_sd_;
 };
 
 void Runner::RestoreSceneSchema() {
@@ -222,6 +278,26 @@ void Runner::ApplyPerturbations() {
   }
 }
 
+void Runner::AfterStep() {
+  // New contact events become chart events.
+  const auto& ev = world_->events();
+  for (; contact_seen_ < ev.size(); ++contact_seen_) {
+    const sim::ContactEvent& e = ev[contact_seen_];
+    new_contacts_.push_back(e);
+    pending_.insert(e.begin ? "contact_begun" : "contact_ended");
+  }
+  if (hooks_.on_step) {
+    StepInfo info;
+    info.t = world_->time();
+    info.q = &q_meas_;
+    info.qdot = &qdot_meas_;
+    info.node = active_.node ? active_.node->name : "";
+    info.world = world_.get();
+    info.model = &model_;
+    hooks_.on_step(info);
+  }
+}
+
 void Runner::ControlStep(Controller& c, const std::string& phase) {
   ApplyPerturbations();
   q_meas_ = world_->JointPositions();
@@ -246,34 +322,586 @@ void Runner::ControlStep(Controller& c, const std::string& phase) {
   world_->SetTargets(q_cmd_, qdot);
   world_->Step(substeps_);
   q_meas_ = world_->JointPositions();
+  qdot_meas_ = world_->JointVelocities();
   Observe(phase, q_cmd_);
+  AfterStep();
 }
 
-void Runner::RunPhase(Controller& c, const std::string& name, double duration) {
-  Phase ph{name, world_->time(), 0.0};
-  const int steps = static_cast<int>(std::lround(duration / o_.control_dt));
-  for (int k = 0; k < steps; ++k) ControlStep(c, name);
-  ph.end = world_->time();
-  phases_.push_back(ph);
+void Runner::HoldStep(const std::string& name) {
+  ApplyPerturbations();
+  world_->SetTargets(q_cmd_);
+  world_->Step(substeps_);
+  q_meas_ = world_->JointPositions();
+  qdot_meas_ = world_->JointVelocities();
+  UpdateObjectsFromWorld();
+  Observe(name, q_cmd_);
+  AfterStep();
 }
 
-void Runner::Hold(const std::string& name, double duration) {
-  Phase ph{name, world_->time(), 0.0};
-  const int steps = static_cast<int>(std::lround(duration / o_.control_dt));
-  for (int k = 0; k < steps; ++k) {
-    ApplyPerturbations();
-    world_->SetTargets(q_cmd_);
-    world_->Step(substeps_);
-    q_meas_ = world_->JointPositions();
-    UpdateObjectsFromWorld();
-    Observe(name, q_cmd_);
+// ---- the chart
+
+void Runner::Event(json e) {
+  e["t"] = world_->time();
+  chart_events_.push_back(e);
+  if (hooks_.on_event) hooks_.on_event(e);
+}
+
+int Runner::Body(const std::string& linked) const { return linked == "L2" ? l2_ : l1_; }
+
+int Runner::Carrier(int object) const {
+  for (const auto& [b, p] : grasps_)
+    if (b == object) return p;
+  return -1;
+}
+
+void Runner::Abort(const std::string& why) {
+  if (abort_why_.empty()) abort_why_ = why;
+  Event({{"type", "abort"}, {"node", active_.node ? active_.node->name : ""}, {"why", why}});
+  LeaveLeaf();
+  finished_ = true;
+  final_node_ = "(aborted)";
+}
+
+void Runner::Enter(const std::string& name) {
+  // Leave the active leaf; enter `name` and, for a composite, its initial children.
+  LeaveLeaf();
+  const ChartNode* n = &chart_.node(name);
+  auto entered = [&](const ChartNode& x) {
+    Event({{"type", "entered"}, {"node", x.name}, {"parent", x.parent}, {"primitive", x.composite() ? "composite" : x.primitive}});
+  };
+  entered(*n);
+  while (n->composite()) {
+    n = &chart_.node(n->initial);
+    entered(*n);
   }
-  ph.end = world_->time();
-  phases_.push_back(ph);
+  pending_.clear();
+  new_contacts_.clear();
+  EnterLeaf(*n);
+}
+
+void Runner::LeaveLeaf() {
+  if (!active_.node) return;
+  if (world_->time() > active_.entered + 1e-9) phases_.push_back({active_.node->name, active_.entered, world_->time()});
+  active_ = ActiveNode{};
+}
+
+std::unique_ptr<Controller> Runner::ReachController(const ChartNode& n, std::function<Eigen::MatrixXd()>* targets,
+                                                    std::vector<double>* times_out) {
+  auto c = std::make_unique<Controller>(model_, ExecutionControllerOptions());
+  c->AddSecondaryCost(LimitCostWithout(model_, grippers_));
+  std::vector<std::pair<int, int>> hands;  // (object, carrier) in the node's order
+  for (const std::string& o : n.objects) {
+    const int b = Body(o);
+    const int carrier = Carrier(b);
+    if (carrier < 0) throw InputError(chart_.source + ": node \"" + n.name + "\": " + o + " is not grasped by a hand");
+    if (!model_.body(b).X_BGrasp)
+      throw InputError("object '" + model_.body(b).name + "' has no grasp frame; give \"q0\"");
+    hands.emplace_back(b, carrier);
+  }
+  const bool pos = n.HasTask("hand_position"), rot = n.HasTask("hand_orientation");
+  std::vector<std::shared_ptr<const Task>> tasks;
+  for (const auto& [object, carrier] : hands) {
+    const std::string hn = model_.body(carrier).name;
+    if (pos)
+      tasks.push_back(std::make_shared<PositionTask>(hn + "_position", BodyRef::Of(carrier), BodyRef::World(), BodyRef::World()));
+    if (rot) tasks.push_back(std::make_shared<EulerTask>(hn + "_orientation", BodyRef::Of(carrier), BodyRef::World()));
+  }
+  c->SetTasks(tasks);
+  c->Reset(q_meas_, qdot_meas_);
+  // Via-points per hand: lift (straight up from where the hand hangs to above the grasp height,
+  // so it does not sweep under the table top), pre-grasp (back along the approach axis and a
+  // little up) and the grasp frame, all in the world, re-read from the objects.
+  std::vector<Vec3> lift;
+  for (const auto& [object, carrier] : hands) {
+    const Vec3 p = world_->BodyPose(carrier).translation();
+    const Iso3 X_WG = world_->BodyPose(object) * *model_.body(object).X_BGrasp;
+    lift.emplace_back(p.x(), p.y(), std::max(p.z(), X_WG.translation().z() + o_.lift_height));
+  }
+  const double scale = (n.duration < 0 ? o_.reach_duration : n.duration) / o_.reach_duration;
+  const std::map<std::string, double> at{{"lift", 0.35}, {"pregrasp", 0.7}, {"grasp", 1.0}};
+  std::vector<double> times;
+  for (const std::string& v : n.via) times.push_back(at.at(v) * o_.reach_time * scale);
+  const std::vector<std::string> via = n.via;
+  const ExecuteOptions& o = o_;
+  sim::World* world = world_.get();
+  const Model* model = &model_;
+  *targets = [hands, lift, via, pos, rot, &o, world, model] {
+    const int per = 3 * (pos + rot);
+    Eigen::MatrixXd t(per * static_cast<int>(hands.size()), via.size());
+    for (size_t h = 0; h < hands.size(); ++h) {
+      const auto& [object, carrier] = hands[h];
+      const Iso3 X_WG = world->BodyPose(object) * *model->body(object).X_BGrasp;
+      const Vec3 euler = EulerTask::FromRotation(X_WG.linear());
+      for (size_t k = 0; k < via.size(); ++k) {
+        Vec3 p = X_WG.translation();
+        if (via[k] == "lift") p = lift[h];
+        if (via[k] == "pregrasp") p = X_WG.translation() - o.pregrasp_distance * X_WG.linear().col(2) + o.pregrasp_lift * Vec3::UnitZ();
+        int row = per * static_cast<int>(h);
+        if (pos) t.block<3, 1>(row, k) = p, row += 3;
+        if (rot) t.block<3, 1>(row, k) = euler;
+      }
+    }
+    return t;
+  };
+  const Eigen::MatrixXd t = (*targets)();
+  std::vector<ViaPoint> points;
+  for (size_t k = 0; k < via.size(); ++k) {
+    std::vector<std::pair<std::string, Eigen::VectorXd>> named;
+    int row = 0;
+    for (size_t i = 0; i < tasks.size(); ++i) {
+      const bool orientation = dynamic_cast<const EulerTask*>(tasks[i].get()) != nullptr;
+      // At the lift the orientation is left as it is (unspecified: the current value).
+      if (!(orientation && via[k] == "lift")) named.emplace_back(tasks[i]->name(), t.block(row, k, 3, 1));
+      row += 3;
+    }
+    points.push_back(c->MakeViaPoint(times[k], named));
+  }
+  c->SetViaPoints(points);
+  if (times_out) *times_out = times;
+  return c;
+}
+
+// The kinematic rollout of the preparatory nodes from `from` to the imitation node: the same
+// controllers without physics, the objects where they are now. Gives the predicted start
+// state of the imitation and flags critical states (unreachable grasp, joint limit).
+void Runner::Predict(const ChartNode& from) {
+  Eigen::VectorXd q = q_meas_;
+  double reach_err = 0.0, margin = std::numeric_limits<double>::infinity();
+  const ChartNode* n = &from;
+  std::set<std::string> visited;
+  while (n->primitive != "imitate" && visited.insert(n->name).second) {
+    if (n->primitive == "reach" && !s_.request.have_q0) {
+      const Eigen::VectorXd keep_q = q_meas_, keep_qd = qdot_meas_;
+      q_meas_ = q;
+      qdot_meas_ = Eigen::VectorXd::Zero(q.size());
+      std::function<Eigen::MatrixXd()> targets;
+      auto c = ReachController(*n, &targets, nullptr);
+      q_meas_ = keep_q;
+      qdot_meas_ = keep_qd;
+      const double duration = n->duration < 0 ? o_.reach_duration : n->duration;
+      const int steps = static_cast<int>(std::lround(duration / o_.control_dt));
+      for (int k = 0; k < steps; ++k) {
+        q = c->Step(o_.control_dt);
+        for (int i = 0; i < model_.nq(); ++i) {
+          const Coordinate& co = model_.coordinate(i);
+          if (co.type == JointType::kContinuous || !tracked_[i]) continue;
+          margin = std::min(margin, std::min(q[i] - co.lower, co.upper - q[i]));
+        }
+      }
+      Data d(model_);
+      ForwardKinematics(model_, d, q);
+      for (const std::string& o : n->objects) {
+        const int b = Body(o), carrier = Carrier(b);
+        const Iso3 X_WG = world_->BodyPose(b) * *model_.body(b).X_BGrasp;
+        reach_err = std::max(reach_err, (d.X_WB[carrier].translation() - X_WG.translation()).norm());
+      }
+    }
+    // Follow the chart: the first transition that is not a failure path.
+    const ChartNode* next = nullptr;
+    for (const ChartNode* cur = n; cur && !next; cur = cur->parent.empty() ? nullptr : &chart_.node(cur->parent))
+      for (const ChartTransition& t : cur->transitions)
+        if (t.event != "timeout" && t.event != "prediction_critical" && t.event.rfind("contact", 0) != 0) {
+          next = &chart_.node(chart_.Leaf(t.to));
+          break;
+        }
+    if (!next) break;
+    n = next;
+  }
+  std::string critical;
+  if (reach_err > o_.reach_tolerance)
+    critical = "unreachable target: the predicted reach ends " + std::to_string(reach_err * 1000) + " mm from the grasp";
+  if (margin < 0) critical += (critical.empty() ? "" : "; ") + std::string("joint limit crossed in the predicted reach");
+  json e{{"type", "prediction"},
+         {"node", from.name},
+         {"reach_error_m", reach_err},
+         {"joint_limit_margin", Finite(margin)},
+         {"critical", critical.empty() ? json(nullptr) : json(critical)}};
+  if (hooks_.on_request) {
+    const json extra = hooks_.on_request(q, world_->time());
+    for (auto it = extra.begin(); it != extra.end(); ++it) e[it.key()] = *it;
+  }
+  request_sent_ = true;
+  Event(e);
+  pending_.insert(critical.empty() ? "prediction_ok" : "prediction_critical");
+  if (!critical.empty()) {
+    critical_ = true;
+    if (o_.confirm_critical) {
+      Event({{"type", "confirmation"}, {"confirmed", true}, {"by", "--yes"}, {"why", critical}});
+    } else {
+      Event({{"type", "confirmation"}, {"confirmed", false}, {"why", critical}});
+    }
+  }
+}
+
+void Runner::Grasp(const ChartNode& n) {
+  // Body schema and physics at the same instant.
+  ClampToLimits(model_, q_meas_);
+  UpdateObjectsFromWorld();
+  std::set<int> now;
+  for (const std::string& o : n.objects) now.insert(Body(o));
+  const bool first = grasped_.empty();
+  for (const auto& [b, p] : attach_) {
+    // The node's objects, and (at the first grasp) bodies the request attaches to an object.
+    const bool mine = now.count(b) || (model_.body(p).is_object && first);
+    if (!mine || grasped_.count(b)) continue;
+    if (!s_.request.have_q0) {
+      ForwardKinematics(model_, data_, q_meas_);
+      Attach(model_, data_, b, p);
+    }
+    grasped_.insert(b);
+    if (!model_.body(p).is_object) {
+      if (!world_->IsGrasped(b)) world_->Grasp(b, p);
+      events_.push_back({{"t", world_->time()}, {"type", "grasp"}, {"object", model_.body(b).name},
+                         {"hand", model_.body(p).name}});
+      Event({{"type", "grasp_closed"}, {"node", n.name}, {"object", model_.body(b).name}, {"hand", model_.body(p).name}});
+    }
+  }
+  pending_.insert("grasp_closed");
+}
+
+void Runner::Release(const ChartNode& n) {
+  ClampToLimits(model_, q_meas_);
+  for (const std::string& o : n.objects) {
+    const int b = Body(o);
+    const int p = Carrier(b);
+    if (p < 0 || released_.count(b) || !grasped_.count(b)) continue;
+    ForwardKinematics(model_, data_, q_meas_);
+    Detach(model_, data_, b);
+    world_->Release(b);
+    released_.insert(b);
+    events_.push_back({{"t", world_->time()}, {"type", "release"}, {"object", model_.body(b).name},
+                       {"hand", model_.body(p).name}});
+    Event({{"type", "released"}, {"node", n.name}, {"object", model_.body(b).name}, {"hand", model_.body(p).name}});
+  }
+  UpdateObjectsFromWorld();
+  pending_.insert("released");
+}
+
+void Runner::StartImitation(const ImitationChoice& choice) {
+  const MovementRequest& r = s_.request;
+  opt::MovementProblem& problem = *s_.problem;
+  const Eigen::MatrixXd& vias = choice.via_points;
+  if (vias.rows() != problem.via_point_dim() || vias.cols() != problem.num_via_points() || !vias.allFinite())
+    throw InputError("execute: expected finite via-points of " + std::to_string(problem.via_point_dim()) + " x " +
+                     std::to_string(problem.num_via_points()) + ", got " + std::to_string(vias.rows()) + " x " +
+                     std::to_string(vias.cols()));
+  imitation_source_ = choice.source;
+  Event({{"type", "imitation"}, {"node", active_.node->name}, {"source", choice.source},
+         {"why", choice.why.empty() ? json(nullptr) : json(choice.why)}});
+  // The optimised movement with the session's controller (its tasks, linked objects, costs).
+  Controller& c = *problem.setup().controller;
+  for (const auto& cost : c.secondary_costs())
+    if (auto* jl = dynamic_cast<JointLimitCost*>(cost.get()))
+      for (int g : grippers_) jl->Exclude(g);
+  if (o_.null_space_collision && !s_.clearance_pairs.empty() && !move_collision_) {
+    move_collision_ = std::make_shared<CollisionCost>(*s_.collision, r.margin, 1.0, s_.clearance_pairs);
+    c.AddSecondaryCost(move_collision_);
+  }
+  // Coordinated bimanual (a hand holds L2): that hand also keeps L2 l2_lift above where it was
+  // grasped. The relative movement alone lets the IK share it between both arms, and the
+  // share of the arm holding L2 would push L2 into the table (the plan's rollout does: its
+  // re-check reports it), where physics stops it and L1 lags behind its reference.
+  l2_holder_ = -1;
+  for (const auto& [object, carrier] : grasps_)
+    if (object == l2_ && grasped_.count(object)) l2_holder_ = carrier;
+  const bool l2_task = l2_holder_ > 0 && o_.l2_lift >= 0 && active_.node->HasTask("l2_height");
+  if (l2_task) {
+    std::vector<std::shared_ptr<const Task>> tasks = c.tasks();
+    tasks.push_back(std::make_shared<PositionTask>("l2_height", BodyRef::Of(l2_), BodyRef::World(), BodyRef::World(), "z"));
+    c.SetTasks(tasks);
+    l2_height_ = world_->BodyPose(l2_).translation().z() + o_.l2_lift;
+  }
+  c.Reset(q_meas_, world_->JointVelocities());
+  std::vector<ViaPoint> points;
+  int rows = 0, ntask = 0;
+  while (rows < vias.rows() && ntask < static_cast<int>(c.tasks().size())) rows += c.tasks()[ntask++]->dim();
+  if (rows != vias.rows()) throw InputError("execute: via-point rows do not match the imitated tasks");
+  const double duration = r.duration > 0 ? r.duration : r.primitive.duration;  // 0: the primitive's
+  for (int k = 0; k < vias.cols(); ++k) {
+    std::vector<std::pair<std::string, Eigen::VectorXd>> named;
+    int o = 0;
+    for (int i = 0; i < ntask; ++i) {
+      const int d = c.tasks()[i]->dim();
+      named.emplace_back(c.tasks()[i]->name(), vias.col(k).segment(o, d));
+      o += d;
+    }
+    if (l2_task) named.emplace_back("l2_height", Eigen::VectorXd::Constant(1, l2_height_));
+    points.push_back(c.MakeViaPoint(duration * (k + 1) / vias.cols(), named));
+  }
+  c.SetViaPoints(points);
+  final_target_ = vias.col(vias.cols() - 1).head(3);
+  active_.session_c = &c;
+  active_.moving = true;
+  active_.holding = false;
+  active_.move_start = world_->time();
+  active_.duration = duration + o_.hold_time;
+}
+
+void Runner::RecordImitation() {
+  // Task values at the measured state against μ_t, Σ_t at the normalised time.
+  const learning::Primitive& p = s_.request.primitive;
+  const int d = p.dim();
+  const Controller& c = *active_.session_c;
+  Eigen::VectorXd x(d);
+  ForwardKinematics(model_, data_, q_meas_);
+  int row = 0;
+  for (int i = 0; row < d && i < static_cast<int>(c.tasks().size()); ++i) {
+    Eigen::VectorXd v(c.tasks()[i]->dim());
+    c.tasks()[i]->Value(model_, data_, s_.links.get(), v);
+    for (int k = 0; k < v.size() && row < d; ++k) x[row++] = v[k];
+  }
+  const double duration = active_.duration - o_.hold_time;
+  const double t = world_->time() - active_.move_start;
+  const double sn = duration > 0 ? std::clamp(t / duration, 0.0, 1.0) : 1.0;
+  Eigen::VectorXd mu(d);
+  Eigen::MatrixXd sigma(d, d);
+  s_.movement->imitation().statistics().At(sn, mu, sigma);
+  const Eigen::VectorXd e = x - mu;
+  const double m2 = e.dot(sigma.ldlt().solve(e));
+  imit_t_.push_back(t);
+  imit_x_.push_back(x);
+  imit_mu_.push_back(mu);
+  imit_sd_.push_back(sigma.diagonal().cwiseSqrt());
+  imit_maha_.push_back(std::sqrt(std::max(0.0, m2)));
+}
+
+json Runner::ImitationJson() const {
+  auto rows = [](const std::vector<Eigen::VectorXd>& v) {
+    json a = json::array();
+    for (const Eigen::VectorXd& x : v) a.push_back(std::vector<double>(x.data(), x.data() + x.size()));
+    return a;
+  };
+  double mean = 0.0;
+  for (double m : imit_maha_) mean += m;
+  return {{"source", imitation_source_.empty() ? json(nullptr) : json(imitation_source_)},
+          {"components", s_.components},
+          {"t", imit_t_},
+          {"x", rows(imit_x_)},
+          {"mean", rows(imit_mu_)},
+          {"std", rows(imit_sd_)},
+          {"mahalanobis", imit_maha_},
+          {"error", imit_maha_.empty() ? json(nullptr) : json(mean / static_cast<double>(imit_maha_.size()))}};
+}
+
+void Runner::StartPlace(const ChartNode& n) {
+  // Put L2 down (the paper's bimanual experiment: L2 is got with the right hand and put on the
+  // table): an L2 that a hand still holds goes back upright to where it was picked up (its
+  // pose at the start, or where an experimenter moved it), first above it, then onto it, with
+  // L1 kept where it is relative to L2.
+  const MovementRequest& r = s_.request;
+  const int l2_carrier = grasped_.count(l2_) && !released_.count(l2_) ? Carrier(l2_) : -1;
+  active_.duration = n.duration < 0 ? o_.place_duration : n.duration;
+  if (l2_ <= 0 || l2_carrier <= 0) {
+    active_.done = true;  // nothing to put down
+    active_.duration = 0.0;
+    return;
+  }
+  auto c = std::make_unique<Controller>(model_, ExecutionControllerOptions());
+  c->AddSecondaryCost(LimitCostWithout(model_, grippers_));
+  if (o_.null_space_collision && !s_.clearance_pairs.empty())
+    c->AddSecondaryCost(std::make_shared<CollisionCost>(*s_.collision, r.margin, 1.0, s_.clearance_pairs));
+  const std::string hn = model_.body(l2_carrier).name;
+  std::vector<std::shared_ptr<const Task>> tasks;
+  if (n.HasTask("hand_position"))
+    tasks.push_back(std::make_shared<PositionTask>(hn + "_position", BodyRef::Of(l2_carrier), BodyRef::World(), BodyRef::World()));
+  if (n.HasTask("hand_orientation"))
+    tasks.push_back(std::make_shared<EulerTask>(hn + "_orientation", BodyRef::Of(l2_carrier), BodyRef::World()));
+  // L1 stays on L2: the movement's own L1-in-L2 task at the primitive's final mean, its
+  // orientation task (if any) at its current value.
+  const Controller& session_controller = *s_.problem->setup().controller;
+  const bool l1_task = n.HasTask("l1_in_l2");
+  if (l1_task) {
+    const int imitated = std::min<int>(2, static_cast<int>(session_controller.tasks().size()));
+    for (int i = 0; i < imitated; ++i) tasks.push_back(session_controller.tasks()[i]);
+  }
+  c->SetLinkedObjects(s_.links.get());
+  c->SetTasks(tasks);
+  c->Reset(q_meas_, world_->JointVelocities());
+  const learning::Primitive& prim = r.primitive;
+  const Eigen::VectorXd l1_goal = prim.mean.row(prim.steps() - 1).head(3).transpose();
+  const Iso3 X_2H = world_->BodyPose(l2_).inverse() * world_->BodyPose(l2_carrier);
+  const Iso3 X_WH = reference_pose_[l2_] * X_2H;  // the hand where L2 stands at its place
+  const Vec3 euler = EulerTask::FromRotation(X_WH.linear());
+  const Vec3 down = X_WH.translation() + o_.place_height * Vec3::UnitZ();
+  const Vec3 above = X_WH.translation() + o_.place_lift * Vec3::UnitZ();
+  const std::string l1_name = session_controller.tasks()[0]->name();
+  auto targets = [&](const Vec3& p) {
+    std::vector<std::pair<std::string, Eigen::VectorXd>> named;
+    if (n.HasTask("hand_position")) named.emplace_back(hn + "_position", p);
+    if (n.HasTask("hand_orientation")) named.emplace_back(hn + "_orientation", euler);
+    if (l1_task) named.emplace_back(l1_name, l1_goal);
+    return named;
+  };
+  const double D = active_.duration;
+  c->SetViaPoints({c->MakeViaPoint(0.5 * D, targets(above)), c->MakeViaPoint(0.85 * D, targets(down))});
+  active_.c = std::move(c);
+}
+
+void Runner::StartRetract(const ChartNode& n) {
+  // Every hand that grasped goes back along its approach axis and up.
+  active_.duration = n.duration < 0 ? o_.retract_duration : n.duration;
+  if (grasps_.empty()) {
+    active_.done = true;
+    active_.duration = 0.0;
+    return;
+  }
+  auto c = std::make_unique<Controller>(model_, ExecutionControllerOptions());
+  c->AddSecondaryCost(LimitCostWithout(model_, grippers_));
+  std::vector<std::shared_ptr<const Task>> tasks;
+  std::vector<std::pair<std::string, Eigen::VectorXd>> named, named_back;
+  for (const auto& [object, carrier] : grasps_) {
+    const std::string hn = model_.body(carrier).name;
+    const Iso3 X = world_->BodyPose(carrier);
+    const Vec3 back = X.translation() - o_.retract_distance * X.linear().col(2);
+    if (n.HasTask("hand_position")) {
+      tasks.push_back(std::make_shared<PositionTask>(hn + "_position", BodyRef::Of(carrier), BodyRef::World(), BodyRef::World()));
+      named_back.emplace_back(hn + "_position", back);
+      named.emplace_back(hn + "_position", Vec3(back + o_.retract_lift * Vec3::UnitZ()));
+    }
+    if (n.HasTask("hand_orientation")) {
+      tasks.push_back(std::make_shared<EulerTask>(hn + "_orientation", BodyRef::Of(carrier), BodyRef::World()));
+      named_back.emplace_back(hn + "_orientation", EulerTask::FromRotation(X.linear()));
+      named.emplace_back(hn + "_orientation", EulerTask::FromRotation(X.linear()));
+    }
+  }
+  c->SetTasks(tasks);
+  c->Reset(q_meas_, world_->JointVelocities());
+  // Straight back first (the fingers leave the object at the height they held it), then up.
+  const double D = active_.duration;
+  c->SetViaPoints({c->MakeViaPoint(0.5 * D, named_back), c->MakeViaPoint(0.9 * D, named)});
+  active_.c = std::move(c);
+}
+
+void Runner::EnterLeaf(const ChartNode& n) {
+  active_ = ActiveNode{};
+  active_.node = &n;
+  active_.entered = world_->time();
+  const std::string& p = n.primitive;
+  if (chart_.Imitation().optimise_on_entering == n.name && !request_sent_) {
+    Predict(n);
+    if (critical_ && !o_.confirm_critical) {
+      Abort("critical prediction not confirmed (run with --yes to confirm): " +
+            chart_events_.back()["why"].get<std::string>());
+      return;
+    }
+  }
+  if (p == "reach") {
+    if (s_.request.have_q0) {  // the request starts with the objects in the hands
+      active_.done = true;
+      return;
+    }
+    active_.c = ReachController(n, &active_.targets, nullptr);
+    active_.duration = n.duration < 0 ? o_.reach_duration : n.duration;
+  } else if (p == "grasp") {
+    Grasp(n);
+    active_.done = true;
+  } else if (p == "release") {
+    Release(n);
+    active_.done = true;
+  } else if (p == "imitate") {
+    if (!request_sent_) Predict(n);
+    ImitationChoice choice;
+    if (hooks_.imitation) {
+      choice = hooks_.imitation(world_->time());
+    } else {
+      choice.via_points = *given_vias_;
+      choice.source = "given";
+    }
+    if (choice.kind == ImitationChoice::Kind::kExecute) {
+      StartImitation(choice);
+    } else if (choice.kind == ImitationChoice::Kind::kHold) {
+      active_.holding = true;
+      Event({{"type", "holding"}, {"node", n.name}, {"why", choice.why}});
+    } else {
+      Abort(choice.why);
+    }
+  } else if (p == "place") {
+    StartPlace(n);
+  } else if (p == "retract") {
+    StartRetract(n);
+  } else if (p == "hold") {
+    active_.duration = n.duration < 0 ? o_.settle_time : n.duration;
+  } else if (p == "final") {
+    final_node_ = n.name;
+    finished_ = true;
+  } else if (p == "abort") {
+    Abort("the chart entered its abort node \"" + n.name + "\"");
+    final_node_ = n.name;
+  }
+}
+
+void Runner::StepActive() {
+  ActiveNode& a = active_;
+  const std::string& name = a.node->name;
+  if (a.c) {
+    if (a.targets) a.c->SetViaPointTargets(a.targets());  // follow the objects as they are now
+    ControlStep(*a.c, name);
+  } else if (a.moving) {
+    ControlStep(*a.session_c, name);
+    RecordImitation();
+  } else if (a.holding) {
+    HoldStep(name);
+    stall_ += o_.control_dt;
+    const ImitationChoice choice = hooks_.imitation(world_->time());
+    if (choice.kind == ImitationChoice::Kind::kExecute) {
+      Event({{"type", "holding_ended"}, {"node", name}, {"stall_s", stall_}});
+      StartImitation(choice);
+    } else if (choice.kind == ImitationChoice::Kind::kAbort) {
+      Abort(choice.why);
+    }
+  } else {
+    HoldStep(name);
+  }
+  if (hooks_.answer_ready && !answer_seen_ && hooks_.answer_ready()) {
+    answer_seen_ = true;
+    pending_.insert("answer");
+    Event({{"type", "answer"}, {"node", name}});
+  }
+}
+
+bool Runner::Fires(const ChartNode& n, const ChartTransition& t) {
+  const double in_node = world_->time() - active_.entered;
+  if (t.event == "timeout") return in_node + 1e-9 >= t.after;
+  if (t.event == "target_reached") {
+    const ChartNode& leaf = *active_.node;
+    if (&n != &leaf) return false;  // a composite's own target: none
+    if (active_.done) return true;
+    if (leaf.primitive == "imitate") {
+      if (!active_.moving) return false;
+      // The movement's time (its duration and the hold time) is over and L1 is within the
+      // tolerance of the last via-point's position in L2 (the task the primitive imitates; the
+      // other components may be held off by contact with L2).
+      if (world_->time() - active_.move_start + 1e-9 < active_.duration) return false;
+      const Controller& c = *active_.session_c;
+      ForwardKinematics(model_, data_, q_meas_);
+      Eigen::VectorXd x(c.tasks()[0]->dim());
+      c.tasks()[0]->Value(model_, data_, s_.links.get(), x);
+      return (x.head(3) - final_target_).norm() <= t.tolerance;
+    }
+    if (in_node + 1e-9 < active_.duration) return false;
+    return !active_.c || active_.c->Reached(t.tolerance);
+  }
+  if (t.event == "contact_begun" || t.event == "contact_ended") {
+    const bool begin = t.event == "contact_begun";
+    for (const sim::ContactEvent& e : new_contacts_) {
+      if (e.begin != begin) continue;
+      if (t.objects.empty()) {
+        const int ba = model_.FindBody(e.a);
+        if (e.kind.rfind("robot-", 0) == 0 || (ba > 0 && world_->IsGrasped(ba))) return true;
+        continue;
+      }
+      auto name = [&](const std::string& x) { return x == "L1" || x == "L2" ? model_.body(Body(x)).name : x; };
+      const std::string a = name(t.objects[0]), b = name(t.objects[1]);
+      if ((e.a == a && e.b == b) || (e.a == b && e.b == a)) return true;
+    }
+    return false;
+  }
+  return pending_.count(t.event) > 0;
 }
 
 json Runner::Run(const Eigen::MatrixXd& vias) {
   const MovementRequest& r = s_.request;
+  given_vias_ = &vias;
   const auto wall_start = std::chrono::steady_clock::now();
   const double cpu_start = ThreadCpuSeconds();
   substeps_ = static_cast<int>(std::lround(o_.control_dt / o_.world.time_step));
@@ -281,7 +909,8 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
     throw InputError("execute: control_dt must be a multiple of the physics step and at most 0.01 s (100 Hz), got " +
                      std::to_string(o_.control_dt));
   opt::MovementProblem& problem = *s_.problem;
-  if (vias.rows() != problem.via_point_dim() || vias.cols() != problem.num_via_points() || !vias.allFinite())
+  if (!hooks_.imitation &&
+      (vias.rows() != problem.via_point_dim() || vias.cols() != problem.num_via_points() || !vias.allFinite()))
     throw InputError("execute: expected finite via-points of " + std::to_string(problem.via_point_dim()) + " x " +
                      std::to_string(problem.num_via_points()) + ", got " + std::to_string(vias.rows()) + " x " +
                      std::to_string(vias.cols()));
@@ -294,6 +923,17 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
   for (const auto& [b, p] : attach_) {
     carried.insert(b);
     if (!model_.body(p).is_object) grasps_.emplace_back(b, p);
+  }
+  // The chart's hands must be the request's.
+  {
+    const bool l2_in_hand = l2_ > 0 && Carrier(l2_) > 0;
+    const std::string req_hand = r.hand.empty() ? "left" : r.hand;
+    if (chart_.hands.at("L1") != req_hand)
+      throw InputError(chart_.source + ": \"hands\": L1 is grasped by \"" + chart_.hands.at("L1") +
+                       "\" but the request's hand is \"" + req_hand + "\"");
+    if (chart_.hands.count("L2") != (l2_in_hand ? 1u : 0u))
+      throw InputError(chart_.source + (l2_in_hand ? ": \"hands\": no L2, but the request attaches L2 to a hand"
+                                                   : ": \"hands\": L2 has a hand, but the request does not attach L2 to a hand"));
   }
   for (const SceneObject& o : r.scene.objects) {
     const int b = model_.BodyIndex(o.name);
@@ -318,220 +958,65 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
     }
   }
   q_meas_ = world_->JointPositions();
+  qdot_meas_ = world_->JointVelocities();
   q_cmd_ = q_meas_;
   for (int g : grippers_) q_cmd_[g] = model_.coordinate(g).upper;
   world_->SetTargets(q_cmd_);
   Observe("start", q_cmd_);
 
-  // Preparatory reach (skipped when the request starts with the objects in the hands).
-  double reach_error = 0.0;
-  if (!r.have_q0 && !grasps_.empty()) {
-    Controller c(model_, ExecutionControllerOptions());
-    c.AddSecondaryCost(LimitCostWithout(model_, grippers_));
-    std::vector<std::shared_ptr<const Task>> tasks;
-    for (const auto& [object, carrier] : grasps_) {
-      if (!model_.body(object).X_BGrasp)
-        throw InputError("object '" + model_.body(object).name + "' has no grasp frame; give \"q0\"");
-      const std::string hn = model_.body(carrier).name;
-      tasks.push_back(std::make_shared<PositionTask>(hn + "_position", BodyRef::Of(carrier), BodyRef::World(),
-                                                     BodyRef::World()));
-      tasks.push_back(std::make_shared<EulerTask>(hn + "_orientation", BodyRef::Of(carrier), BodyRef::World()));
+  // Run the chart.
+  Enter(chart_.initial);
+  int instant = 0;  // transitions without a control step in between
+  while (!finished_) {
+    if (world_->time() > o_.max_sim_time) {
+      Abort("the chart did not end within " + std::to_string(o_.max_sim_time) + " s");
+      break;
     }
-    c.SetTasks(tasks);
-    c.Reset(q_meas_, world_->JointVelocities());
-    // Three via-points per hand: lift (straight up from where the hand hangs to above the grasp
-    // height, so it does not sweep under the table top), pre-grasp (back along the approach axis
-    // and a little up) and the grasp frame, all in the world, re-read from the objects.
-    std::vector<Vec3> lift;
-    for (const auto& [object, carrier] : grasps_) {
-      const Vec3 p = world_->BodyPose(carrier).translation();
-      const Iso3 X_WG = world_->BodyPose(object) * *model_.body(object).X_BGrasp;
-      lift.emplace_back(p.x(), p.y(), std::max(p.z(), X_WG.translation().z() + o_.lift_height));
+    // Instant nodes (grasp, release; a reach with the objects already in the hands) hand over
+    // without a control step when a transition takes their event.
+    if (!active_.done || instant > 100) {
+      instant = 0;
+      StepActive();
+    } else {
+      ++instant;
     }
-    auto targets = [&] {
-      Eigen::MatrixXd t(c.task_dim(), 3);
-      int row = 0;
-      for (size_t h = 0; h < grasps_.size(); ++h) {
-        const auto& [object, carrier] = grasps_[h];
-        const Iso3 X_WG = world_->BodyPose(object) * *model_.body(object).X_BGrasp;
-        const Vec3 euler = EulerTask::FromRotation(X_WG.linear());
-        t.block<3, 1>(row, 0) = lift[h];
-        t.block<3, 1>(row + 3, 0) = euler;
-        t.block<3, 1>(row, 1) =
-            X_WG.translation() - o_.pregrasp_distance * X_WG.linear().col(2) + o_.pregrasp_lift * Vec3::UnitZ();
-        t.block<3, 1>(row + 3, 1) = euler;
-        t.block<3, 1>(row, 2) = X_WG.translation();
-        t.block<3, 1>(row + 3, 2) = euler;
-        row += 6;
-      }
-      return t;
-    };
-    {
-      const Eigen::MatrixXd t = targets();
-      std::vector<ViaPoint> points;
-      const double times[3] = {o_.reach_time * 0.35, o_.reach_time * 0.7, o_.reach_time};
-      for (int k = 0; k < 3; ++k) {
-        std::vector<std::pair<std::string, Eigen::VectorXd>> named;
-        for (size_t i = 0; i < tasks.size(); ++i)
-          if (k > 0 || i % 2 == 0) named.emplace_back(tasks[i]->name(), t.block(6 * (i / 2) + 3 * (i % 2), k, 3, 1));
-        points.push_back(c.MakeViaPoint(times[k], named));
-      }
-      c.SetViaPoints(points);
+    if (finished_) break;
+    // Contacts of the robot or a carried object are logged as chart events.
+    for (const sim::ContactEvent& e : new_contacts_) {
+      const int ba = model_.FindBody(e.a), bb = model_.FindBody(e.b);
+      const bool robot_side = e.kind.rfind("robot-", 0) == 0 || (ba > 0 && world_->IsGrasped(ba)) ||
+                              (bb > 0 && world_->IsGrasped(bb));
+      if (robot_side)
+        Event({{"type", e.begin ? "contact_begun" : "contact_ended"}, {"node", active_.node->name}, {"a", e.a},
+               {"b", e.b}, {"kind", e.kind}});
     }
-    Phase ph{"reach", world_->time(), 0.0};
-    const int steps = static_cast<int>(std::lround(o_.reach_duration / o_.control_dt));
-    for (int k = 0; k < steps; ++k) {
-      c.SetViaPointTargets(targets());  // follow the objects as they are now
-      ControlStep(c, "reach");
-    }
-    ph.end = world_->time();
-    phases_.push_back(ph);
-    for (const auto& [object, carrier] : grasps_) {
-      const Iso3 X_WG = world_->BodyPose(object) * *model_.body(object).X_BGrasp;
-      reach_error = std::max(reach_error, (world_->BodyPose(carrier).translation() - X_WG.translation()).norm());
+    // Transitions: the active leaf's first, then its composites'.
+    const ChartTransition* fire = nullptr;
+    for (const ChartNode* n = active_.node; n && !fire; n = n->parent.empty() ? nullptr : &chart_.node(n->parent))
+      for (const ChartTransition& t : n->transitions)
+        if (Fires(*n, t)) {
+          fire = &t;
+          break;
+        }
+    if (fire) {
+      if (fire->event == "target_reached" || fire->event == "timeout")
+        Event({{"type", fire->event}, {"node", active_.node->name}});
+      if (active_.node->primitive == "reach")
+        for (const std::string& o : active_.node->objects) {
+          const int b = Body(o), carrier = Carrier(b);
+          const Iso3 X_WG = world_->BodyPose(b) * *model_.body(b).X_BGrasp;
+          reach_error_ = std::max(reach_error_, (world_->BodyPose(carrier).translation() - X_WG.translation()).norm());
+        }
+      Enter(fire->to);
+    } else {
+      new_contacts_.clear();
+      pending_.erase("contact_begun");
+      pending_.erase("contact_ended");
     }
   }
-
-  // Grasp: body schema and physics at the same instant.
-  ClampToLimits(model_, q_meas_);
-  UpdateObjectsFromWorld();
-  for (const auto& [b, p] : attach_) {
-    if (!r.have_q0) {
-      ForwardKinematics(model_, data_, q_meas_);
-      Attach(model_, data_, b, p);
-    }
-    if (!model_.body(p).is_object) {
-      if (!world_->IsGrasped(b)) world_->Grasp(b, p);
-      events_.push_back({{"t", world_->time()}, {"type", "grasp"}, {"object", model_.body(b).name},
-                         {"hand", model_.body(p).name}});
-    }
-  }
-
-  // The optimised movement with the session's controller (its tasks, linked objects, costs).
-  {
-    Controller& c = *problem.setup().controller;
-    for (const auto& cost : c.secondary_costs())
-      if (auto* jl = dynamic_cast<JointLimitCost*>(cost.get()))
-        for (int g : grippers_) jl->Exclude(g);
-    std::shared_ptr<CollisionCost> collision;
-    if (o_.null_space_collision && !s_.clearance_pairs.empty()) {
-      collision = std::make_shared<CollisionCost>(*s_.collision, r.margin, 1.0, s_.clearance_pairs);
-      c.AddSecondaryCost(collision);
-    }
-    // Coordinated bimanual (a hand holds L2): that hand also keeps L2 l2_lift above where it was
-    // grasped. The relative movement alone lets the IK share it between both arms, and the
-    // share of the arm holding L2 would push L2 into the table (the plan's rollout does: its
-    // re-check reports it), where physics stops it and L1 lags behind its reference.
-    int l2_holder = -1;
-    for (const auto& [object, carrier] : grasps_)
-      if (object == l2_) l2_holder = carrier;
-    double l2_height = 0.0;
-    if (l2_holder > 0 && o_.l2_lift >= 0) {
-      std::vector<std::shared_ptr<const Task>> tasks = c.tasks();
-      tasks.push_back(std::make_shared<PositionTask>("l2_height", BodyRef::Of(l2_), BodyRef::World(), BodyRef::World(), "z"));
-      c.SetTasks(tasks);
-      l2_height = world_->BodyPose(l2_).translation().z() + o_.l2_lift;
-    }
-    c.Reset(q_meas_, world_->JointVelocities());
-    std::vector<ViaPoint> points;
-    int rows = 0, ntask = 0;
-    while (rows < vias.rows() && ntask < static_cast<int>(c.tasks().size())) rows += c.tasks()[ntask++]->dim();
-    if (rows != vias.rows()) throw InputError("execute: via-point rows do not match the imitated tasks");
-    const double duration = r.duration > 0 ? r.duration : r.primitive.duration;  // 0: the primitive's
-    for (int k = 0; k < vias.cols(); ++k) {
-      std::vector<std::pair<std::string, Eigen::VectorXd>> named;
-      int o = 0;
-      for (int i = 0; i < ntask; ++i) {
-        const int d = c.tasks()[i]->dim();
-        named.emplace_back(c.tasks()[i]->name(), vias.col(k).segment(o, d));
-        o += d;
-      }
-      if (l2_holder > 0 && o_.l2_lift >= 0) named.emplace_back("l2_height", Eigen::VectorXd::Constant(1, l2_height));
-      points.push_back(c.MakeViaPoint(duration * (k + 1) / vias.cols(), named));
-    }
-    c.SetViaPoints(points);
-    RunPhase(c, "move", duration + o_.hold_time);
-  }
-
-  // Put L2 down (the paper's bimanual experiment: L2 is got with the right hand and put on the
-  // table): an L2 that a hand still holds goes back upright to where it was picked up (its
-  // pose at the start, or where an experimenter moved it), first above it, then onto it, with
-  // L1 kept where it is relative to L2; then both are released.
-  int l2_carrier = -1;
-  for (const auto& [object, carrier] : grasps_)
-    if (object == l2_) l2_carrier = carrier;
-  if (l2_ > 0 && l2_carrier > 0) {
-    Controller c(model_, ExecutionControllerOptions());
-    c.AddSecondaryCost(LimitCostWithout(model_, grippers_));
-    if (o_.null_space_collision && !s_.clearance_pairs.empty())
-      c.AddSecondaryCost(std::make_shared<CollisionCost>(*s_.collision, r.margin, 1.0, s_.clearance_pairs));
-    const std::string hn = model_.body(l2_carrier).name;
-    std::vector<std::shared_ptr<const Task>> tasks{
-        std::make_shared<PositionTask>(hn + "_position", BodyRef::Of(l2_carrier), BodyRef::World(), BodyRef::World()),
-        std::make_shared<EulerTask>(hn + "_orientation", BodyRef::Of(l2_carrier), BodyRef::World())};
-    // L1 stays on L2: the movement's own L1-in-L2 task at the primitive's final mean, its
-    // orientation task (if any) at its current value.
-    const Controller& session_controller = *problem.setup().controller;
-    const int imitated = std::min<int>(2, static_cast<int>(session_controller.tasks().size()));
-    for (int i = 0; i < imitated; ++i) tasks.push_back(session_controller.tasks()[i]);
-    c.SetLinkedObjects(s_.links.get());
-    c.SetTasks(tasks);
-    c.Reset(q_meas_, world_->JointVelocities());
-    const learning::Primitive& prim = r.primitive;
-    const Eigen::VectorXd l1_goal = prim.mean.row(prim.steps() - 1).head(3).transpose();
-    const Iso3 X_2H = world_->BodyPose(l2_).inverse() * world_->BodyPose(l2_carrier);
-    const Iso3 X_WH = reference_pose_[l2_] * X_2H;  // the hand where L2 stands at its place
-    const Vec3 euler = EulerTask::FromRotation(X_WH.linear());
-    const Vec3 down = X_WH.translation() + o_.place_height * Vec3::UnitZ();
-    const Vec3 above = X_WH.translation() + o_.place_lift * Vec3::UnitZ();
-    const std::string l1_task = session_controller.tasks()[0]->name();
-    c.SetViaPoints({c.MakeViaPoint(0.5 * o_.place_duration,
-                                   {{hn + "_position", above}, {hn + "_orientation", euler}, {l1_task, l1_goal}}),
-                    c.MakeViaPoint(0.85 * o_.place_duration,
-                                   {{hn + "_position", down}, {hn + "_orientation", euler}, {l1_task, l1_goal}})});
-    RunPhase(c, "place", o_.place_duration);
-  }
-
-  // Release: under the world, constraint off.
-  ClampToLimits(model_, q_meas_);
-  for (const auto& [b, p] : attach_) {
-    if (model_.body(p).is_object) continue;
-    ForwardKinematics(model_, data_, q_meas_);
-    Detach(model_, data_, b);
-    world_->Release(b);
-    events_.push_back({{"t", world_->time()}, {"type", "release"}, {"object", model_.body(b).name},
-                       {"hand", model_.body(p).name}});
-  }
-  UpdateObjectsFromWorld();
-
-  // Retract every hand back along its approach axis and up.
-  if (!grasps_.empty()) {
-    Controller c(model_, ExecutionControllerOptions());
-    c.AddSecondaryCost(LimitCostWithout(model_, grippers_));
-    std::vector<std::shared_ptr<const Task>> tasks;
-    std::vector<std::pair<std::string, Eigen::VectorXd>> named, named_back;
-    for (const auto& [object, carrier] : grasps_) {
-      const std::string hn = model_.body(carrier).name;
-      const Iso3 X = world_->BodyPose(carrier);
-      tasks.push_back(std::make_shared<PositionTask>(hn + "_position", BodyRef::Of(carrier), BodyRef::World(),
-                                                     BodyRef::World()));
-      tasks.push_back(std::make_shared<EulerTask>(hn + "_orientation", BodyRef::Of(carrier), BodyRef::World()));
-      const Vec3 back = X.translation() - o_.retract_distance * X.linear().col(2);
-      named_back.emplace_back(hn + "_position", back);
-      named_back.emplace_back(hn + "_orientation", EulerTask::FromRotation(X.linear()));
-      named.emplace_back(hn + "_position", Vec3(back + o_.retract_lift * Vec3::UnitZ()));
-      named.emplace_back(hn + "_orientation", EulerTask::FromRotation(X.linear()));
-    }
-    c.SetTasks(tasks);
-    c.Reset(q_meas_, world_->JointVelocities());
-    // Straight back first (the fingers leave the object at the height they held it), then up.
-    c.SetViaPoints({c.MakeViaPoint(0.5 * o_.retract_duration, named_back), c.MakeViaPoint(0.9 * o_.retract_duration, named)});
-    RunPhase(c, "retract", o_.retract_duration);
-  }
-  Hold("settle", o_.settle_time);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   const double cpu = ThreadCpuSeconds() - cpu_start;
-
+  const double reach_error = reach_error_;
   // ---- outcome, measured in physics.
   Eigen::VectorXd x;
   const double placement = Placement(&x);
@@ -582,6 +1067,7 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
   if (tilt > o_.tilt_tolerance_deg) why += "tilt " + std::to_string(tilt) + " deg > " + std::to_string(o_.tilt_tolerance_deg) + " deg; ";
   if (!unplanned.empty()) why += std::to_string(unplanned.size()) + " unplanned contact(s); ";
   if (reach_error > o_.reach_tolerance) why += "reach ended " + std::to_string(reach_error * 1000) + " mm from the grasp; ";
+  if (!abort_why_.empty()) why += "aborted: " + abort_why_ + "; ";
   const bool success = why.empty();
   if (!why.empty()) why.resize(why.size() - 2);
 
@@ -612,6 +1098,11 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
                {"control_rate_hz", 1.0 / o_.control_dt},
                {"physics_rate_hz", 1.0 / o_.world.time_step},
                {"phases", phases},
+               {"chart", chart_.name},
+               {"final_node", final_node_},
+               {"chart_events", chart_events_},
+               {"stall_s", stall_},
+               {"imitation", ImitationJson()},
                {"thresholds", {{"placement_m", o_.placement_tolerance}, {"tilt_deg", o_.tilt_tolerance_deg}}}};
   if (record_) {
     std::vector<std::string> joints, objects;
@@ -630,6 +1121,11 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
                     {"frames", std::move(frames_)},
                     {"events", events_},
                     {"phases", phases},
+               {"chart", chart_.name},
+               {"final_node", final_node_},
+               {"chart_events", chart_events_},
+               {"stall_s", stall_},
+               {"imitation", ImitationJson()},
                     {"outcome", outcome}};
   }
   return outcome;
@@ -667,10 +1163,31 @@ Eigen::MatrixXd ViaPointsFromResult(const MovementSession& session, const json& 
   return m;
 }
 
+namespace {
+std::string ChartNameOf(const MovementSession& session) {
+  // L2 in a hand: the request attaches the second most salient object (L2) to a hand.
+  const int l2 = session.links->body(1);
+  for (const auto& [b, p] : session.attach)
+    if (b == l2 && l2 > 0 && !session.model->body(p).is_object) return "bimanual";
+  return session.request.hand.empty() ? "left" : session.request.hand;
+}
+}  // namespace
+
+std::string DefaultChartName(const MovementRequest& request) { return ChartNameOf(*BuildSession(request)); }
+
+json ExecuteChart(const MovementRequest& request, const StateChart& chart, const Eigen::MatrixXd& via_points,
+                  const ExecuteOptions& options, const ChartHooks& hooks, json* record) {
+  auto session = BuildSession(request);
+  Runner runner(*session, options, record, chart, hooks);
+  return runner.Run(via_points);
+}
+
 json ExecuteRequest(const MovementRequest& request, const Eigen::MatrixXd& via_points, const ExecuteOptions& options,
                     json* record) {
   auto session = BuildSession(request);
-  Runner runner(*session, options, record);
+  const StateChart chart = LoadChart(ShippedChartPath(ChartNameOf(*session)));
+  const ChartHooks hooks;
+  Runner runner(*session, options, record, chart, hooks);
   return runner.Run(via_points);
 }
 

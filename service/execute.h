@@ -1,7 +1,9 @@
 #pragma once
 /// Executing a movement request in the simulated world, in closed loop (`motif execute`).
 ///
-/// Sequence (the paper's action sequence around one learnt primitive):
+/// Sequence (the paper's action sequence around one learnt primitive), run as a state chart
+/// (service/chart.h; the shipped service/charts/left.json, right.json, bimanual.json): each
+/// step below is a node's primitive, events decide the transitions:
 ///   1. start: the scene's q0, objects where the scene puts them, grippers open;
 ///   2. preparatory reach (reach_duration; via-points at 0.35, 0.7 and 1 × reach_time): every
 ///      carrying hand's grasp frame straight up to lift_height above the grasp height, then to
@@ -69,6 +71,7 @@
 ///               {"t", "type": "grasp" | "release", "object", "hand"}],
 ///    "phases": [{"name", "start", "end"}], "outcome": {... as above}}
 /// Frames are written every control step; poses in metres and unit quaternions.
+#include "service/chart.h"
 #include "service/movement_request.h"
 #include "sim/world.h"
 
@@ -76,6 +79,7 @@
 
 #include <Eigen/Core>
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -111,6 +115,44 @@ struct ExecuteOptions {
   double knocked_tilt_deg = 10.0;
   bool null_space_collision = true;  ///< collision avoidance in the controller's null space
   std::vector<Perturbation> perturbations;
+  /// A critical prediction (unreachable grasp, joint limit crossed in the kinematic rollout of
+  /// the preparatory nodes) is confirmed automatically (`--yes`); otherwise the run holds and
+  /// ends failed, saying why.
+  bool confirm_critical = true;
+  double max_sim_time = 120.0;       ///< s: a chart that has not ended by then is aborted
+  double hold_timeout = 5.0;         ///< s holding at the imitation node before giving up
+};
+
+/// What the imitation node does when it starts, and every control step while it holds.
+struct ImitationChoice {
+  enum class Kind { kExecute, kHold, kAbort } kind = Kind::kExecute;
+  Eigen::MatrixXd via_points;        ///< kExecute: d × K
+  std::string source;                ///< kExecute: "optimised", "primitive mean", "given"
+  std::string why;                   ///< kHold / kAbort: the reason (published as an event)
+};
+
+/// The controller's state after one control step (for publishing and pacing).
+struct StepInfo {
+  double t = 0.0;
+  const Eigen::VectorXd* q = nullptr;
+  const Eigen::VectorXd* qdot = nullptr;
+  std::string node;                  ///< active leaf
+  const sim::World* world = nullptr;
+  const Model* model = nullptr;
+};
+
+/// Callbacks of a chart execution (all optional).
+struct ChartHooks {
+  /// The imitation node's request is due (its "optimise_on_entering" node was entered):
+  /// `q_predicted` is the start state predicted by the kinematic rollout of the preparatory
+  /// nodes. The returned JSON is merged into the prediction event.
+  std::function<nlohmann::json(const Eigen::VectorXd& q_predicted, double t)> on_request;
+  /// The imitation node's choice (default: execute the via-points given to ExecuteChart).
+  std::function<ImitationChoice(double t)> imitation;
+  /// True once the optimised answer has arrived (fires the "answer" event once).
+  std::function<bool()> answer_ready;
+  std::function<void(const nlohmann::json& event)> on_event;
+  std::function<void(const StepInfo&)> on_step;
 };
 
 /// Via-points (d × K, the session's components × via-points) from a result JSON's
@@ -119,12 +161,31 @@ Eigen::MatrixXd ViaPointsFromResult(const MovementSession& session, const nlohma
 /// The primitive-mean via-points of a request (what the optimiser starts from).
 Eigen::MatrixXd MeanViaPoints(const MovementSession& session);
 
-/// Executes the request with the given via-points (d × K) and returns the outcome JSON
-/// (header comment). Builds its own session from the request. If `record` is not null it
+/// Executes the request with the given via-points (d × K) by its default chart
+/// (DefaultChartName) and returns the outcome JSON (header comment). Builds its own session from the request. If `record` is not null it
 /// receives the record. InputError on bad via-points or options; a failed execution is an
 /// outcome with "success": false, never an exception.
 nlohmann::json ExecuteRequest(const MovementRequest& request, const Eigen::MatrixXd& via_points,
                               const ExecuteOptions& options = {}, nlohmann::json* record = nullptr);
+
+/// Executes the request by the state chart (service/chart.h): nodes are the phases above
+/// (reach = 2, grasp = 3, imitate = 4, place = 4b, release = 5, retract = 6, hold = 7), events
+/// decide the transitions. The outcome has the fields above ("phases": the chart's leaves
+/// with a duration) plus "chart" (its name), "final_node", "chart_events" ([{"t", "type":
+/// "entered" | "target_reached" | "timeout" | "grasp_closed" | "released" | "contact_begun" |
+/// "contact_ended" | "prediction" | "confirmation" | "answer" | "holding" | "imitation" |
+/// "abort", "node", ...}] in order), "stall_s" (s the robot held at the imitation node waiting),
+/// "imitation": {"source", "t": [s from the movement's start], "x": [[d]], "mean": [[d]],
+/// "std": [[d]], "mahalanobis": [..], "error": mean of the Mahalanobis distances
+/// √((x−μ_t)ᵀ Σ_t⁻¹ (x−μ_t)), task values at the measured state every control step, μ_t and
+/// Σ_t of the primitive at the normalised time}. InputError when the chart does not fit the
+/// request (its hands against the request's hand and attach list).
+nlohmann::json ExecuteChart(const MovementRequest& request, const StateChart& chart, const Eigen::MatrixXd& via_points,
+                            const ExecuteOptions& options = {}, const ChartHooks& hooks = {},
+                            nlohmann::json* record = nullptr);
+/// The shipped chart a request runs by default: "bimanual" when it attaches L2 to a hand, else
+/// the request's hand ("left" when empty).
+std::string DefaultChartName(const MovementRequest& request);
 
 /// Exit status of an outcome: 0 success, 1 failed, 2 invalid input.
 int ExecuteExitStatus(const nlohmann::json& outcome);

@@ -23,6 +23,7 @@ struct ExecuteCliOptions {
   std::string record;
   std::string plot;
   std::string solver;
+  std::string chart;
   bool mean = false;
   bool json = false;
 };
@@ -104,7 +105,11 @@ int RunExecute(const ExecuteCliOptions& o) {
                {"wall_time_s", result["stats"].value("wall_time_s", 0.0)}};
       if (tty) std::printf("executing in the simulation ...\n"), std::fflush(stdout);
     }
-    outcome = ExecuteRequest(request, vias, ExecuteOptions{}, o.record.empty() && o.plot.empty() ? nullptr : &record);
+    nlohmann::json* rec = o.record.empty() && o.plot.empty() ? nullptr : &record;
+    if (o.chart.empty())
+      outcome = ExecuteRequest(request, vias, ExecuteOptions{}, rec);
+    else
+      outcome = ExecuteChart(request, LoadChart(o.chart), vias, ExecuteOptions{}, {}, rec);
     outcome["solve"] = solve;
     if (!record.is_null()) record["outcome"] = outcome;
   } catch (const InputError& e) {
@@ -129,6 +134,7 @@ Runner Setup(CLI::App& app) {
   auto o = std::make_shared<ExecuteCliOptions>();
   app.add_option("request", o->request, "request JSON file (see service/movement_request.h)")->required();
   app.add_option("--result", o->result, "execute the via-points of this earlier result (motif solve -o) instead of solving");
+  app.add_option("--chart", o->chart, "state chart to run (service/chart.h; default: service/charts/ left, right or bimanual)");
   app.add_flag("--mean", o->mean, "execute the primitive-mean via-points (no optimisation)");
   app.add_option("--solver", o->solver, "backend for the solve (overrides the request)");
   app.add_option("--record", o->record, "write the time series (t, q, object poses, contact events) as JSON (service/execute.h)");

@@ -1,0 +1,123 @@
+// The state-chart format (service/chart.h): the shipped charts load, and each kind of
+// malformed chart is rejected with a message naming what is wrong.
+#include "service/chart.h"
+
+#include "model/error.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <string>
+
+namespace motif {
+namespace {
+
+using nlohmann::json;
+
+// The shipped left chart as JSON, to break in the tests.
+json Shipped(const std::string& name) {
+  std::FILE* f = std::fopen(ShippedChartPath(name).c_str(), "r");
+  EXPECT_NE(f, nullptr);
+  std::string text;
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) text.append(buf, n);
+  std::fclose(f);
+  return json::parse(text);
+}
+
+std::string Rejection(const json& j) {
+  try {
+    ParseChart(j, "bad.json");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
+
+TEST(Chart, ShippedChartsLoad) {
+  for (const char* name : {"left", "right", "bimanual"}) {
+    const StateChart c = LoadChart(ShippedChartPath(name));
+    EXPECT_EQ(c.name, name);
+    EXPECT_EQ(c.Leaf(c.initial), "reach");
+    EXPECT_EQ(c.Imitation().optimise_on_entering, "reach");
+    EXPECT_EQ(c.node("reach").parent, "prepare");
+  }
+  EXPECT_EQ(LoadChart(ShippedChartPath("right")).hands.at("L1"), "right");
+  const StateChart b = LoadChart(ShippedChartPath("bimanual"));
+  EXPECT_EQ(b.hands.at("L2"), "right");
+  EXPECT_EQ(b.node("grasp_l2").objects, std::vector<std::string>{"L2"});
+}
+
+TEST(Chart, UnknownNodeInATransitionIsNamed) {
+  json j = Shipped("left");
+  j["nodes"]["grasp"]["transitions"][0]["to"] = "imitat";
+  const std::string m = Rejection(j);
+  EXPECT_NE(m.find("node \"grasp\""), std::string::npos) << m;
+  EXPECT_NE(m.find("unknown node \"imitat\""), std::string::npos) << m;
+}
+
+TEST(Chart, UnknownEventIsNamed) {
+  json j = Shipped("left");
+  j["nodes"]["reach"]["transitions"][0]["event"] = "touched";
+  const std::string m = Rejection(j);
+  EXPECT_NE(m.find("node \"reach\""), std::string::npos) << m;
+  EXPECT_NE(m.find("unknown event \"touched\""), std::string::npos) << m;
+}
+
+TEST(Chart, UnknownTaskAndPrimitiveAreNamed) {
+  json j = Shipped("left");
+  j["nodes"]["reach"]["tasks"] = {"hand_position", "elbow_height"};
+  std::string m = Rejection(j);
+  EXPECT_NE(m.find("node \"reach\": unknown task \"elbow_height\""), std::string::npos) << m;
+  j = Shipped("left");
+  j["nodes"]["retract"]["primitive"] = "retreat";
+  m = Rejection(j);
+  EXPECT_NE(m.find("node \"retract\": unknown primitive \"retreat\""), std::string::npos) << m;
+}
+
+TEST(Chart, UnreachableNodeIsNamed) {
+  json j = Shipped("left");
+  j["nodes"]["wave"] = {{"primitive", "hold"}, {"duration", 1.0}, {"transitions", {{{"event", "timeout"}, {"after", 1.0}, {"to", "done"}}}}};
+  const std::string m = Rejection(j);
+  EXPECT_NE(m.find("node \"wave\" is unreachable"), std::string::npos) << m;
+}
+
+TEST(Chart, MissingOrUnknownInitialNodeIsNamed) {
+  json j = Shipped("left");
+  j.erase("initial");
+  std::string m = Rejection(j);
+  EXPECT_NE(m.find("missing initial node"), std::string::npos) << m;
+  j = Shipped("left");
+  j["initial"] = "start";
+  m = Rejection(j);
+  EXPECT_NE(m.find("unknown node \"start\""), std::string::npos) << m;
+  j = Shipped("left");
+  j["nodes"]["prepare"].erase("initial");
+  m = Rejection(j);
+  EXPECT_NE(m.find("node \"prepare\": composite node without \"initial\""), std::string::npos) << m;
+}
+
+TEST(Chart, OtherMistakesAreNamed) {
+  json j = Shipped("left");
+  j["nodes"]["imitate"]["optimise_on_entering"] = "walk";
+  EXPECT_NE(Rejection(j).find("unknown node \"walk\""), std::string::npos);
+  j = Shipped("left");
+  j["nodes"]["reach"]["objects"] = {"L2"};
+  EXPECT_NE(Rejection(j).find("\"L2\" has no hand"), std::string::npos);
+  j = Shipped("left");
+  j["nodes"]["reach"]["transitions"][1].erase("after");
+  EXPECT_NE(Rejection(j).find("a timeout needs \"after\""), std::string::npos);
+  j = Shipped("left");
+  j["nodes"]["done"]["primitive"] = "hold";
+  j["nodes"]["reach_failed"]["primitive"] = "hold";
+  j["nodes"]["imitation_failed"]["primitive"] = "hold";
+  EXPECT_NE(Rejection(j).find("no node with \"primitive\": \"final\""), std::string::npos);
+  j = Shipped("left");
+  j["nodes"]["reach"]["speed"] = 2;
+  EXPECT_NE(Rejection(j).find("node \"reach\": unknown field \"speed\""), std::string::npos);
+  EXPECT_NE(Rejection(json::array()).find("expected a JSON object"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace motif

@@ -1,0 +1,407 @@
+#include "service/experiment.h"
+
+#include "model/error.h"
+#include "model/scene.h"
+#include "service/dds/client.h"
+#include "service/plot/svg_plot.h"
+#include "solver/learning/demonstrations.h"
+#include "solver/learning/learn.h"
+#include "solver/learning/task_space.h"
+#include "solver/learning/tutor.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fcntl.h>
+#include <fstream>
+#include <optional>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <thread>
+#include <unistd.h>
+
+extern char** environ;
+
+namespace motif {
+namespace {
+
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+namespace fs = std::filesystem;
+
+double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+json Finite(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+struct Definition {
+  std::string name, request, demo_scene, task, l1, l2;
+  unsigned seed;
+};
+
+const std::vector<Definition>& Definitions() {
+  // The seeds and scenes of service/requests/regenerate.sh: the learnt primitives equal the
+  // shipped ones. stack-obstacle and bimanual apply the movement learnt for stack (the paper).
+  static const std::vector<Definition> d{
+      {"stack", "stack_left", "stack_left", "stack", "cup_red", "cup_blue", 1},
+      {"stack-obstacle", "stack_obstacle", "stack_left", "stack", "cup_red", "cup_blue", 1},
+      {"rotate", "rotate_box", "rotate_box", "rotate", "cylinder_green", "box_yellow", 2},
+      {"bimanual", "bimanual_stack", "stack_left", "stack", "cup_red", "cup_blue", 1}};
+  return d;
+}
+
+std::string ScenePath(const std::string& name) { return std::string(MOTIF_SOURCE_ROOT) + "/model/assets/scenes/" + name + ".json"; }
+
+// `motif demos` then `motif learn` (service/cli/demos.cc, learn.cc) with their defaults.
+learning::Primitive LearnPrimitive(const Definition& d, const fs::path& dir) {
+  using namespace learning;
+  const Scene scene = LoadScene(ScenePath(d.demo_scene));
+  TutorOptions to;
+  to.task = ParseTutorTask(d.task, "task");
+  to.count = 10;
+  to.seed = d.seed;
+  const Tutor tutor(SetupFromScene(scene, d.l1, d.l2, to.task), to);
+  const std::string csv = (dir / "demos.csv").string();
+  SaveDemonstrations(tutor.Generate(), csv);
+  const DemonstrationSet set = LoadDemonstrations(csv);
+  LearnOptions lo;
+  lo.name = d.task;
+  TaskSpace space;
+  space.l1 = d.l1;
+  space.l2 = d.l2;
+  bool segmented = false;
+  const std::vector<Demonstration> demos = PrepareDemonstrations(set, space, lo, &segmented);
+  space = ChooseTaskSpace(demos, d.l1, d.l2, set.source);
+  for (const SceneObject& o : scene.objects)
+    if (o.name == d.l2) space.l2_symmetry = o.symmetry;
+  LearnResult r = LearnFromTrajectories(ProjectDemonstrations(demos, space, set.source), space, lo, set.source);
+  SavePrimitive(r.primitive, (dir / "primitive.json").string());
+  return r.primitive;
+}
+
+std::string SelfExe() {
+  char buf[4096];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) throw std::runtime_error("cannot find the motif executable (/proc/self/exe)");
+  buf[n] = 0;
+  return buf;
+}
+
+// A `motif serve` child for the run; SIGTERM (then SIGKILL) when it goes out of scope.
+class ServerProcess {
+ public:
+  ServerProcess(int domain, const std::string& log) {
+    const std::string exe = SelfExe();
+    const std::string d = std::to_string(domain), id = "experiment-" + std::to_string(getpid());
+    std::vector<std::string> args{exe, "serve", "--domain", d, "--workers", "1", "--id", id};
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+    posix_spawn_file_actions_addopen(&fa, 2, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int rc = posix_spawn(&pid_, exe.c_str(), &fa, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&fa);
+    if (rc != 0) throw std::runtime_error("cannot start motif serve: " + std::string(std::strerror(rc)));
+  }
+  ~ServerProcess() {
+    if (pid_ <= 0) return;
+    kill(pid_, SIGTERM);
+    int st = 0;
+    const auto t0 = Clock::now();
+    while (waitpid(pid_, &st, WNOHANG) == 0) {
+      if (Since(t0) > 5.0) {
+        kill(pid_, SIGKILL);
+        waitpid(pid_, &st, 0);
+        break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+  ServerProcess(const ServerProcess&) = delete;
+  ServerProcess& operator=(const ServerProcess&) = delete;
+  pid_t pid() const { return pid_; }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+void WritePlots(const json& record, const json& outcome, const fs::path& dir, const std::string& title) {
+  {
+    plot::Figure fig;
+    fig.title = title + ": clearance to the obstacles (Bullet, robot or carried object)";
+    fig.panels.resize(1);
+    plot::Panel& p = fig.panels[0];
+    p.x_label = "t [s]";
+    p.y_label = "m";
+    plot::Line& l = p.lines.emplace_back();
+    l.label = "min distance";
+    for (const json& f : record["frames"]) {
+      l.x.push_back(f["t"].get<double>());
+      l.y.push_back(f["clearance"].is_number() ? f["clearance"].get<double>() : NAN);
+    }
+    p.hlines.push_back(0.0);
+    for (const json& ph : outcome["phases"]) p.vlines.push_back(ph["start"].get<double>());
+    plot::WriteSvg(fig, (dir / "clearance.svg").string());
+  }
+  {
+    const json& im = outcome["imitation"];
+    plot::Figure fig;
+    fig.title = title + ": executed task trajectory in the mu +/- 2 sigma tube (" +
+                (im["source"].is_string() ? im["source"].get<std::string>() : std::string("not executed")) + ")";
+    fig.columns = 3;
+    const int d = static_cast<int>(im["components"].size());
+    fig.panels.resize(d);
+    for (int c = 0; c < d; ++c) {
+      plot::Panel& p = fig.panels[c];
+      p.title = im["components"][c].get<std::string>();
+      p.x_label = "t [s] from the movement's start";
+      p.y_label = c < 3 ? "m" : "rad";
+      plot::Band band;
+      band.label = "mu +/- 2 sigma";
+      plot::Line mean, x;
+      mean.label = "mu";
+      mean.dash = "4 3";
+      x.label = "executed (measured)";
+      for (std::size_t k = 0; k < im["t"].size(); ++k) {
+        const double t = im["t"][k], m = im["mean"][k][c], s = im["std"][k][c];
+        band.x.push_back(t);
+        band.lower.push_back(m - 2 * s);
+        band.upper.push_back(m + 2 * s);
+        mean.x.push_back(t);
+        mean.y.push_back(m);
+        x.x.push_back(t);
+        x.y.push_back(im["x"][k][c]);
+      }
+      p.bands.push_back(band);
+      p.lines.push_back(mean);
+      p.lines.push_back(x);
+    }
+    if (d == 0) fig.panels.resize(1);
+    plot::WriteSvg(fig, (dir / "tube.svg").string());
+  }
+  {
+    plot::Figure fig;
+    fig.title = title + ": state-chart nodes over time";
+    fig.panel_width = 700;
+    fig.panels.resize(1);
+    plot::Panel& p = fig.panels[0];
+    p.x_label = "t [s]";
+    p.y_label = "node (in order of entry)";
+    int k = 0;
+    for (const json& ph : outcome["phases"]) {
+      plot::Line& l = p.lines.emplace_back();
+      l.x = {ph["start"].get<double>(), ph["end"].get<double>()};
+      l.y = {static_cast<double>(k), static_cast<double>(k)};
+      l.width = 8;
+      l.label = ph["name"].get<std::string>();
+      ++k;
+    }
+    for (const json& e : outcome["chart_events"])
+      if (e["type"] == "grasp_closed" || e["type"] == "released" || e["type"] == "answer" || e["type"] == "prediction")
+        p.vlines.push_back(e["t"].get<double>());
+    if (p.lines.empty()) p.lines.emplace_back().x = {0.0}, p.lines.back().y = {0.0};
+    plot::WriteSvg(fig, (dir / "timeline.svg").string());
+  }
+}
+
+}  // namespace
+
+const std::vector<std::string>& ExperimentNames() {
+  static const std::vector<std::string> n{"stack", "stack-obstacle", "rotate", "bimanual"};
+  return n;
+}
+
+std::string ExperimentRequestPath(const std::string& name) {
+  for (const Definition& d : Definitions())
+    if (d.name == name) return std::string(MOTIF_SERVICE_DIR) + "/requests/" + d.request + ".json";
+  throw InputError("unknown experiment \"" + name + "\" (expected stack, stack-obstacle, rotate or bimanual)");
+}
+
+json RunExperiment(const ExperimentOptions& o) {
+  const auto t_start = Clock::now();
+  const auto def = std::find_if(Definitions().begin(), Definitions().end(), [&](const Definition& d) { return d.name == o.name; });
+  if (def == Definitions().end() && o.request.empty())
+    throw InputError("experiment: unknown experiment \"" + o.name + "\" (expected stack, stack-obstacle, rotate or bimanual)");
+  if (o.hand != "left" && o.hand != "right") throw InputError("--hand: expected left or right, got \"" + o.hand + "\"");
+  if (o.name == "bimanual" && o.hand != "left")
+    throw InputError("--hand: the bimanual experiment holds L2 in the right hand and L1 in the left (--hand left)");
+  if (!(o.speed >= 0.0) || !std::isfinite(o.speed)) throw InputError("--speed: expected a number >= 0");
+  const fs::path dir = o.out;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError("--out: cannot create '" + o.out + "': " + ec.message());
+
+  // The chart (validated before anything runs).
+  const StateChart chart = LoadChart(o.chart.empty() ? ShippedChartPath(o.name == "bimanual" ? "bimanual" : o.hand) : o.chart);
+
+  // 1-2. Demonstrations → primitive → request (or a given request with its primitive).
+  const bool tty = o.progress && isatty(fileno(stdout));
+  MovementRequest request;
+  if (o.request.empty()) {
+    if (tty) std::printf("%s: demonstrations and learning ...\n", o.name.c_str()), std::fflush(stdout);
+    const learning::Primitive primitive = LearnPrimitive(*def, dir);
+    request = LoadRequest(std::string(MOTIF_SERVICE_DIR) + "/requests/" + def->request + ".json");
+    request.name = o.name;
+    request.primitive = primitive;
+  } else {
+    request = LoadRequest(o.request);
+  }
+  request.hand = o.hand;
+  if (!o.robot.empty()) request.robot = o.robot;
+  if (!o.scene.empty()) request.scene = LoadScene(o.scene);
+  if (!o.solver.empty()) UseBackend(request, o.solver);
+  auto session = BuildSession(request);  // validates the request; names of the joints
+
+  // 3. The server.
+  if (!std::getenv("CYCLONEDDS_URI"))
+    setenv("CYCLONEDDS_URI", ("file://" + std::string(MOTIF_SERVICE_DIR) + "/dds/cyclonedds-loopback.xml").c_str(), 1);
+  const int domain = o.domain >= 0 ? o.domain : 1 + static_cast<int>(getpid() % 230);
+  std::unique_ptr<ServerProcess> server;
+  if (o.domain < 0 && o.start_server) server = std::make_unique<ServerProcess>(domain, (dir / "serve.log").string());
+  dds::ClientOptions co;
+  co.domain = domain;
+  dds::Client client(co);
+  if (tty) std::printf("%s: waiting for the optimisation server on DDS domain %d ...\n", o.name.c_str(), domain), std::fflush(stdout);
+  const int servers = client.WaitForServers(1, server ? 20.0 : 2.0);
+  if (server && servers < 1)
+    throw std::runtime_error("the motif serve started for the run did not announce itself within 20 s (see " +
+                             (dir / "serve.log").string() + ")");
+
+  // 4. The controller executes the chart; the imitation's request goes out at the reach.
+  std::unique_ptr<MovementSession> predicted;
+  Eigen::MatrixXd mean_vias;
+  double mean_clearance = std::numeric_limits<double>::infinity();
+  bool mean_free = false;
+  std::string request_id, request_error;
+  Clock::time_point sent{}, answered{};
+  std::optional<dds::Answer> answer;
+  double hold_start = -1.0, no_server_since = -1.0;
+  Clock::time_point run_start = Clock::now();
+
+  ChartHooks hooks;
+  hooks.on_request = [&](const Eigen::VectorXd& q, double) -> json {
+    MovementRequest rq = request;
+    rq.have_q0 = true;
+    rq.q0.clear();
+    for (int i = 0; i < session->model->nq(); ++i) rq.q0[session->model->coordinate(i).name] = q[i];
+    try {
+      predicted = BuildSession(rq);
+      const opt::MovementEvaluation ev = predicted->problem->EvaluateDetailed(predicted->problem->initial());
+      mean_clearance = predicted->movement->MinimumClearance(ev.rollout.q);
+      mean_free = mean_clearance >= rq.clearance;
+      mean_vias = MeanViaPoints(*predicted);
+    } catch (const InputError& e) {
+      request_error = e.what();
+      return {{"request_error", request_error}};
+    }
+    request_id = client.Submit(rq);
+    sent = Clock::now();
+    return {{"request_id", request_id},
+            {"domain", domain},
+            {"mean_min_clearance_m", Finite(mean_clearance)},
+            {"required_clearance_m", rq.clearance},
+            {"mean_collision_free", mean_free}};
+  };
+  hooks.answer_ready = [&]() {
+    if (!answer && !request_id.empty()) {
+      answer = client.Wait(request_id, 0.0);
+      if (answer) answered = Clock::now();
+    }
+    return answer.has_value();
+  };
+  hooks.imitation = [&](double t) -> ImitationChoice {
+    hooks.answer_ready();
+    ImitationChoice c;
+    std::string answer_note;
+    if (answer) {
+      const std::string status = answer->result.value("status", "");
+      try {
+        c.via_points = ViaPointsFromResult(*predicted, answer->result);
+        c.source = "optimised";
+        c.why = "answer of server " + answer->server_id + ", status " + status;
+        return c;
+      } catch (const InputError& e) {
+        answer_note = "the answer (status " + status + ") has no usable via-points: " + e.what() + "; ";
+      }
+    }
+    char clear[160];
+    std::snprintf(clear, sizeof clear, "the primitive mean keeps %.4f m clearance by prediction (required %.3f m)",
+                  mean_clearance, request.clearance);
+    if (!predicted) std::snprintf(clear, sizeof clear, "no prediction (%s)", request_error.c_str());
+    if (mean_free && predicted) {
+      c.via_points = mean_vias;
+      c.source = "primitive mean";
+      c.why = answer_note + "no optimised answer when the imitation started; " + clear;
+      return c;
+    }
+    if (hold_start < 0) hold_start = t;
+    const int live = client.WaitForServers(1, 0.0);
+    if (live < 1 && no_server_since < 0) no_server_since = t;
+    if (live >= 1) no_server_since = -1.0;
+    const std::string mean_why = predicted ? std::string("the primitive mean collides by prediction (") + clear + ")" : clear;
+    if (!answer_note.empty() || (no_server_since >= 0 && t - no_server_since > 2.0) || t - hold_start > 60.0) {
+      c.kind = ImitationChoice::Kind::kAbort;
+      c.why = answer_note + (answer_note.empty() ? "no optimised answer (" + std::string(live < 1 ? "no live optimisation server" : "waited 60 s") + ")" : std::string()) +
+              " and " + mean_why + ": held position and stopped";
+      return c;
+    }
+    c.kind = ImitationChoice::Kind::kHold;
+    c.why = "waiting for the optimised movement: " + mean_why;
+    if (o.speed == 0.0) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    return c;
+  };
+  hooks.on_event = [&](const json& e) {
+    if (o.on_event) o.on_event(e);
+    if (tty && e.value("type", "") == "entered")
+      std::printf("  %6.2f s  %s\n", e["t"].get<double>(), e["node"].get<std::string>().c_str()), std::fflush(stdout);
+  };
+  hooks.on_step = [&](const StepInfo& s) {
+    hooks.answer_ready();
+    if (o.on_step) o.on_step(s);
+    if (o.speed > 0) std::this_thread::sleep_until(run_start + std::chrono::duration_cast<Clock::duration>(
+                                                                  std::chrono::duration<double>(s.t / o.speed)));
+  };
+
+  ExecuteOptions eo;
+  eo.confirm_critical = o.yes;
+  json record;
+  if (tty) std::printf("%s: executing the chart \"%s\" in Bullet (%.3gx real time) ...\n", o.name.c_str(), chart.name.c_str(), o.speed), std::fflush(stdout);
+  run_start = Clock::now();
+  json outcome = ExecuteChart(request, chart, Eigen::MatrixXd(), eo, hooks, &record);
+  // An answer that came after the movement started still counts for the optimisation time.
+  hooks.answer_ready();
+  server.reset();
+
+  // 5. The report.
+  json events = outcome["chart_events"];
+  events.push_back({{"t", outcome["sim_time_s"]}, {"type", "outcome"}, {"message", outcome["message"]}});
+  const double opt_time = answer ? std::chrono::duration<double>(answered - sent).count() : NAN;
+  json report{{"experiment", o.name.empty() ? request.name : o.name},
+              {"success", outcome["success"]},
+              {"final_poses", outcome["final_object_poses"]},
+              {"placement_error_m", outcome["placement_error_m"]},
+              {"tilt_deg", outcome["tilt_deg"]},
+              {"min_clearance_m", outcome["min_clearance_m"]},
+              {"imitation_error", outcome["imitation"]["error"]},
+              {"optimisation_time_s", Finite(opt_time)},
+              {"stall_s", outcome["stall_s"]},
+              {"joint_limit_margin", outcome["joint_limit_margin"]},
+              {"events", events},
+              {"sim_time_s", outcome["sim_time_s"]},
+              {"wall_time_s", Since(t_start)}};
+  record["outcome"] = outcome;
+  {
+    std::ofstream f(dir / "report.json");
+    f << report.dump(2) << "\n";
+    if (!f) throw InputError("--out: cannot write " + (dir / "report.json").string());
+    std::ofstream r(dir / "record.json");
+    r << record.dump() << "\n";
+  }
+  WritePlots(record, outcome, dir, "motif experiment " + o.name + " (" + o.hand + ")");
+  return report;
+}
+
+}  // namespace motif

@@ -1,0 +1,77 @@
+#pragma once
+/// The paper's four experiments end to end (`motif experiment NAME`, service/cli/experiment.cc)
+/// and the controller node's run (`motif control`, service/cli/control.cc), on one code path:
+///
+///   1. synthetic tutor demonstrations (solver/learning/tutor.h; what `motif demos` writes) →
+///      DIR/demos.csv → the learnt primitive (what `motif learn` does) → DIR/primitive.json;
+///   2. the movement request: the shipped request of the experiment (service/requests/) with
+///      the learnt primitive, the hand, the scene and the solver of the options;
+///   3. an optimisation server: a `motif serve` child process started for the run on its own
+///      DDS domain (stopped with SIGTERM at the end), or an existing one on `domain`;
+///   4. the controller executes the state chart (service/chart.h; the shipped chart of the hand,
+///      or "bimanual") in Bullet, paced against the wall clock (`speed` simulated seconds per
+///      second, like a robot's controller; 0: as fast as it can). When the imitation node's
+///      "optimise_on_entering" node (the reach) is entered, the kinematic rollout of the
+///      preparatory nodes predicts the imitation's start state and the request goes to the
+///      server with that state as "q0", so the optimisation runs while the robot reaches and
+///      grasps. At the imitation node: the optimised via-points if they have arrived; else the
+///      primitive mean if its kinematic rollout from the predicted start keeps the request's
+///      clearance; else the robot holds (stall_s counts it) until the answer comes, and gives
+///      up (failure, the reason in the events) when no live server is left for 2 s or after
+///      60 s.
+///
+/// Experiments: "stack" (a: stack_left), "stack-obstacle" (b: stack_obstacle), "rotate" (c:
+/// rotate_box), "bimanual" (d: bimanual_stack; L1 left, L2 right: --hand must be left).
+///
+/// DIR/report.json (exactly these fields):
+///   "experiment": name, "success": bool, "final_poses": {object: {"xyz", "quat" [w,x,y,z]}},
+///   "placement_error_m", "tilt_deg" (execute.h), "min_clearance_m" (Bullet, along the executed
+///   path; null: no obstacle), "imitation_error" (mean over the imitation's control steps of the
+///   Mahalanobis distance √((x−μ_t)ᵀ Σ_t⁻¹ (x−μ_t)) of the executed task values; null when the
+///   imitation did not run), "optimisation_time_s" (request sent → answer received, wall
+///   clock; null: no answer), "stall_s" (simulated s the robot held at the imitation node
+///   waiting for the optimiser), "joint_limit_margin", "events" (the chart's events in order:
+///   [{"t", "type", "node", ...}], execute.h ExecuteChart; they include the prediction, the
+///   request, the answer, the imitation's source and any fallback or hold with its reason, and
+///   a last {"type": "outcome", "message"}), "sim_time_s", "wall_time_s".
+/// Beside it: record.json (the execution record, execute.h), clearance.svg (clearance over
+/// time), tube.svg (the executed task trajectory in the μ ± 2σ tube), timeline.svg (the nodes
+/// over time), serve.log (the child server's stderr), demos.csv, primitive.json.
+#include "service/execute.h"
+
+#include <nlohmann/json.hpp>
+
+#include <functional>
+#include <string>
+
+namespace motif {
+
+struct ExperimentOptions {
+  std::string name;            ///< stack, stack-obstacle, rotate, bimanual
+  std::string hand = "left";   ///< left or right (not for bimanual)
+  std::string scene;           ///< scene file instead of the experiment's
+  std::string chart;           ///< chart file instead of the shipped one
+  std::string solver;          ///< backend instead of the request's
+  std::string request;         ///< a request file instead of the experiment's (no learning: its primitive)
+  std::string robot;           ///< robot description instead of the request's
+  bool start_server = true;    ///< start a server when domain < 0 (the controller node does not)
+  std::string out = "experiment";
+  int domain = -1;             ///< ≥ 0: use the server(s) on this domain; < 0: start one
+  bool yes = false;            ///< confirm critical predictions
+  double speed = 1.0;          ///< simulated s per wall s (0: as fast as possible)
+  bool progress = false;       ///< a progress line on a terminal
+  /// Called for every chart event and after every control step (the controller node publishes).
+  std::function<void(const nlohmann::json&)> on_event;
+  std::function<void(const StepInfo&)> on_step;
+};
+
+/// The experiment names.
+const std::vector<std::string>& ExperimentNames();
+/// The shipped request of an experiment (service/requests/); InputError for an unknown name.
+std::string ExperimentRequestPath(const std::string& name);
+
+/// Runs one experiment and writes DIR/report.json and the files beside it; returns the
+/// report. InputError for bad options (unknown experiment, hand, files; a malformed chart).
+nlohmann::json RunExperiment(const ExperimentOptions& options);
+
+}  // namespace motif

@@ -258,7 +258,9 @@ json RunExperiment(const ExperimentOptions& o) {
   // 3. The server.
   if (!std::getenv("CYCLONEDDS_URI"))
     setenv("CYCLONEDDS_URI", ("file://" + std::string(MOTIF_SERVICE_DIR) + "/dds/cyclonedds-loopback.xml").c_str(), 1);
-  const int domain = o.domain >= 0 ? o.domain : 1 + static_cast<int>(getpid() % 230);
+  // Its own server on a domain of 220-229 (the service tests use 20-219); two experiments that
+  // meet on one domain share their servers, which answer each its own requests.
+  const int domain = o.domain >= 0 ? o.domain : 220 + static_cast<int>(getpid() % 10);
   std::unique_ptr<ServerProcess> server;
   if (o.domain < 0 && o.start_server) server = std::make_unique<ServerProcess>(domain, (dir / "serve.log").string());
   dds::ClientOptions co;

@@ -6,8 +6,9 @@
 ///      DIR/demos.csv → the learnt primitive (what `motif learn` does) → DIR/primitive.json;
 ///   2. the movement request: the shipped request of the experiment (service/requests/) with
 ///      the learnt primitive, the hand, the scene and the solver of the options;
-///   3. an optimisation server: a `motif serve` child process started for the run on its own
-///      DDS domain (stopped with SIGTERM at the end), or an existing one on `domain`;
+///   3. an optimisation server: a `motif serve` child process started for the run on a DDS
+///      domain of 220-229 (220 + pid mod 10; stopped with SIGTERM at the end), or the existing
+///      one(s) on `domain`;
 ///   4. the controller executes the state chart (service/chart.h; the shipped chart of the hand,
 ///      or "bimanual") in Bullet, paced against the wall clock (`speed` simulated seconds per
 ///      second, like a robot's controller; 0: as fast as it can). When the imitation node's

@@ -91,8 +91,8 @@ std::string SelfExe() {
 // A `motif serve` child for the run; SIGTERM (then SIGKILL) when it goes out of scope.
 class ServerProcess {
  public:
-  ServerProcess(int domain, const std::string& log) {
-    const std::string exe = SelfExe();
+  ServerProcess(int domain, const std::string& log, const std::string& motif) {
+    const std::string exe = motif.empty() ? SelfExe() : motif;
     const std::string d = std::to_string(domain), id = "experiment-" + std::to_string(getpid());
     std::vector<std::string> args{exe, "serve", "--domain", d, "--workers", "1", "--id", id};
     std::vector<char*> argv;
@@ -262,7 +262,7 @@ json RunExperiment(const ExperimentOptions& o) {
   // meet on one domain share their servers, which answer each its own requests.
   const int domain = o.domain >= 0 ? o.domain : 220 + static_cast<int>(getpid() % 10);
   std::unique_ptr<ServerProcess> server;
-  if (o.domain < 0 && o.start_server) server = std::make_unique<ServerProcess>(domain, (dir / "serve.log").string());
+  if (o.domain < 0 && o.start_server) server = std::make_unique<ServerProcess>(domain, (dir / "serve.log").string(), o.motif_exe);
   dds::ClientOptions co;
   co.domain = domain;
   dds::Client client(co);

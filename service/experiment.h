@@ -56,6 +56,7 @@ struct ExperimentOptions {
   std::string request;         ///< a request file instead of the experiment's (no learning: its primitive)
   std::string robot;           ///< robot description instead of the request's
   bool start_server = true;    ///< start a server when domain < 0 (the controller node does not)
+  std::string motif_exe;       ///< the `motif` executable for the server (empty: this process's)
   std::string out = "experiment";
   int domain = -1;             ///< ≥ 0: use the server(s) on this domain; < 0: start one
   bool yes = false;            ///< confirm critical predictions

@@ -120,7 +120,6 @@ struct ExecuteOptions {
   /// ends failed, saying why.
   bool confirm_critical = true;
   double max_sim_time = 120.0;       ///< s: a chart that has not ended by then is aborted
-  double hold_timeout = 5.0;         ///< s holding at the imitation node before giving up
 };
 
 /// What the imitation node does when it starts, and every control step while it holds.

@@ -3,6 +3,8 @@
 #include "service/chart.h"
 
 #include "model/error.h"
+#include "service/execute.h"
+#include "service/movement_request.h"
 
 #include <gtest/gtest.h>
 
@@ -117,6 +119,54 @@ TEST(Chart, OtherMistakesAreNamed) {
   j["nodes"]["reach"]["speed"] = 2;
   EXPECT_NE(Rejection(j).find("node \"reach\": unknown field \"speed\""), std::string::npos);
   EXPECT_NE(Rejection(json::array()).find("expected a JSON object"), std::string::npos);
+}
+
+// A reach too short to get to the grasp is predicted as critical (unreachable target) when the
+// request is due: without confirmation the run holds and ends failed, saying why; confirmed
+// (--yes) it goes on. The prediction comes before the first control step, with the predicted
+// start state.
+TEST(ChartExecution, CriticalPredictionNeedsConfirmation) {
+  const MovementRequest request = LoadRequest(std::string(MOTIF_SOURCE_DIR) + "/service/requests/stack_left.json");
+  json j = Shipped("left");
+  j["nodes"]["reach"]["duration"] = 0.3;
+  const StateChart chart = ParseChart(j, "short_reach.json");
+  auto session = BuildSession(request);
+  const Eigen::MatrixXd mean = MeanViaPoints(*session);
+  for (bool confirm : {false, true}) {
+    ExecuteOptions o;
+    o.confirm_critical = confirm;
+    ChartHooks hooks;
+    double requested_at = -1.0;
+    Eigen::VectorXd predicted;
+    hooks.on_request = [&](const Eigen::VectorXd& q, double t) {
+      requested_at = t;
+      predicted = q;
+      return json{{"seen", true}};
+    };
+    const json out = ExecuteChart(request, chart, mean, o, hooks);
+    EXPECT_EQ(requested_at, 0.0);
+    EXPECT_EQ(predicted.size(), session->model->nq());
+    const json* prediction = nullptr;
+    const json* confirmation = nullptr;
+    for (const json& e : out["chart_events"]) {
+      if (e["type"] == "prediction") prediction = &e;
+      if (e["type"] == "confirmation") confirmation = &e;
+    }
+    ASSERT_NE(prediction, nullptr);
+    ASSERT_TRUE((*prediction)["critical"].is_string());
+    EXPECT_NE((*prediction)["critical"].get<std::string>().find("unreachable target"), std::string::npos);
+    EXPECT_EQ((*prediction)["seen"], true);  // the hook's fields are merged
+    ASSERT_NE(confirmation, nullptr);
+    EXPECT_EQ((*confirmation)["confirmed"], confirm);
+    EXPECT_FALSE(out["success"].get<bool>());  // the short reach misses the grasp either way
+    if (!confirm) {
+      EXPECT_NE(out["message"].get<std::string>().find("critical prediction not confirmed"), std::string::npos)
+          << out["message"];
+      EXPECT_EQ(out["sim_time_s"].get<double>(), 0.0);  // nothing moved
+    } else {
+      EXPECT_GT(out["sim_time_s"].get<double>(), 0.3);
+    }
+  }
 }
 
 }  // namespace

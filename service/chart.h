@@ -13,10 +13,12 @@
 ///   "nodes": {name: node, ...} (at least one).
 /// A node (JSON object):
 ///   "primitive": what it does (required unless "nodes" makes it composite):
-///      "reach"    the preparatory approach, pre-grasp and grasp movement of the hands of the
-///                 node's "objects" (via-points "via": any of "lift", "pregrasp", "grasp", in
-///                 that order; default all three): grasp frames relative to the objects as
-///                 they are in the simulation, re-read every control step;
+///      "reach"    the preparatory movement of the hands of the node's "objects" through the
+///                 via-points "via" (any of "lift": straight up, "pregrasp": back along the
+///                 approach axis and up, "grasp": the grasp frame; in that order; default all
+///                 three), relative to the objects as they are in the simulation, re-read every
+///                 control step. The shipped charts split it into "approach" (lift, pregrasp)
+///                 and "reach" (grasp), the paper's approach and pre-grasp phases;
 ///      "grasp"    closes the hand on each of "objects": body schema Attach and the physical
 ///                 grasp constraint at the same instant; emits grasp_closed;
 ///      "imitate"  the learnt primitive's movement (optimised via-points, or the primitive
@@ -34,7 +36,9 @@
 ///                 (reach: "hand_position", "hand_orientation"; imitate: "l1_in_l2", "l1_axis",
 ///                 "l2_height"; place: "hand_position", "hand_orientation", "l1_in_l2";
 ///                 retract: "hand_position", "hand_orientation"); default: all of them;
-///   "duration":   s (reach, place, retract, hold; default the execution options' values);
+///   "duration":   s (reach, place, retract, hold; default the execution options' values; a
+///                 reach node's share of reach_time, plus the settling time when it ends on the
+///                 grasp frame);
 ///   "nodes":      [child names]: a composite node; "initial": its first child (required then);
 ///   "transitions": [{"event": name, "to": node, "tolerance": m or rad (target_reached),
 ///                    "after": s (timeout), "objects": [a, b] (contact events: the pair, names

@@ -85,6 +85,17 @@ std::shared_ptr<JointLimitCost> LimitCostWithout(const Model& model, const std::
   return cost;
 }
 
+// A reach node's share of the whole reach (lift 0–0.35, pre-grasp 0.35–0.7, grasp 0.7–1 of
+// reach_time; its duration the same share of reach_duration, or the node's own).
+double ReachStartFraction(const ChartNode& n) {
+  const std::string& first = n.via.front();
+  return first == "lift" ? 0.0 : first == "pregrasp" ? 0.35 : 0.7;
+}
+double ReachEndFraction(const ChartNode& n) {
+  const std::string& last = n.via.back();
+  return last == "lift" ? 0.35 : last == "pregrasp" ? 0.7 : 1.0;
+}
+
 struct Phase {
   std::string name;
   double start = 0.0, end = 0.0;
@@ -143,6 +154,13 @@ class Runner {
   void StartRetract(const ChartNode& n);
   void Abort(const std::string& why);
   json ImitationJson() const;
+  // Up to its last via-point; the node that ends on the grasp frame also gets the settling
+  // time of the whole reach (reach_duration − reach_time).
+  double DefaultReachDuration(const ChartNode& n) const {
+    const double d = (ReachEndFraction(n) - ReachStartFraction(n)) * o_.reach_time;
+    return n.via.back() == "grasp" ? d + (o_.reach_duration - o_.reach_time) : d;
+  }
+  double ReachDuration(const ChartNode& n) const { return n.duration < 0 ? DefaultReachDuration(n) : n.duration; }
 
   MovementSession& s_;
   Model& model_;
@@ -412,15 +430,21 @@ std::unique_ptr<Controller> Runner::ReachController(const ChartNode& n, std::fun
   // so it does not sweep under the table top), pre-grasp (back along the approach axis and a
   // little up) and the grasp frame, all in the world, re-read from the objects.
   std::vector<Vec3> lift;
+  Data at_q(model_);
+  ForwardKinematics(model_, at_q, q_meas_);  // the state the node starts from (measured or predicted)
   for (const auto& [object, carrier] : hands) {
-    const Vec3 p = world_->BodyPose(carrier).translation();
+    const Vec3 p = at_q.X_WB[carrier].translation();
     const Iso3 X_WG = world_->BodyPose(object) * *model_.body(object).X_BGrasp;
     lift.emplace_back(p.x(), p.y(), std::max(p.z(), X_WG.translation().z() + o_.lift_height));
   }
-  const double scale = (n.duration < 0 ? o_.reach_duration : n.duration) / o_.reach_duration;
+  // The whole reach has its via-points at 0.35, 0.7 and 1 × reach_time; a node with a part of
+  // them starts where the part before it ended (DefaultReachDuration; a node's own "duration"
+  // scales its times).
+  const double scale = ReachDuration(n) / DefaultReachDuration(n);
   const std::map<std::string, double> at{{"lift", 0.35}, {"pregrasp", 0.7}, {"grasp", 1.0}};
+  const double f0 = ReachStartFraction(n);
   std::vector<double> times;
-  for (const std::string& v : n.via) times.push_back(at.at(v) * o_.reach_time * scale);
+  for (const std::string& v : n.via) times.push_back((at.at(v) - f0) * o_.reach_time * scale);
   const std::vector<std::string> via = n.via;
   const ExecuteOptions& o = o_;
   sim::World* world = world_.get();
@@ -478,7 +502,7 @@ void Runner::Predict(const ChartNode& from) {
       auto c = ReachController(*n, &targets, nullptr);
       q_meas_ = keep_q;
       qdot_meas_ = keep_qd;
-      const double duration = n->duration < 0 ? o_.reach_duration : n->duration;
+      const double duration = ReachDuration(*n);
       const int steps = static_cast<int>(std::lround(duration / o_.control_dt));
       for (int k = 0; k < steps; ++k) {
         q = c->Step(o_.control_dt);
@@ -491,6 +515,7 @@ void Runner::Predict(const ChartNode& from) {
       Data d(model_);
       ForwardKinematics(model_, d, q);
       for (const std::string& o : n->objects) {
+        if (n->via.back() != "grasp") break;  // a node that ends before the grasp frame
         const int b = Body(o), carrier = Carrier(b);
         const Iso3 X_WG = world_->BodyPose(b) * *model_.body(b).X_BGrasp;
         reach_err = std::max(reach_err, (d.X_WB[carrier].translation() - X_WG.translation()).norm());
@@ -791,7 +816,7 @@ void Runner::EnterLeaf(const ChartNode& n) {
       return;
     }
     active_.c = ReachController(n, &active_.targets, nullptr);
-    active_.duration = n.duration < 0 ? o_.reach_duration : n.duration;
+    active_.duration = ReachDuration(n);
   } else if (p == "grasp") {
     Grasp(n);
     active_.done = true;
@@ -1001,7 +1026,7 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
     if (fire) {
       if (fire->event == "target_reached" || fire->event == "timeout")
         Event({{"type", fire->event}, {"node", active_.node->name}});
-      if (active_.node->primitive == "reach")
+      if (active_.node->primitive == "reach" && active_.node->via.back() == "grasp")  // onto the grasp frame
         for (const std::string& o : active_.node->objects) {
           const int b = Body(o), carrier = Carrier(b);
           const Iso3 X_WG = world_->BodyPose(b) * *model_.body(b).X_BGrasp;

@@ -41,8 +41,10 @@ TEST(Chart, ShippedChartsLoad) {
   for (const char* name : {"left", "right", "bimanual"}) {
     const StateChart c = LoadChart(ShippedChartPath(name));
     EXPECT_EQ(c.name, name);
-    EXPECT_EQ(c.Leaf(c.initial), "reach");
-    EXPECT_EQ(c.Imitation().optimise_on_entering, "reach");
+    EXPECT_EQ(c.Leaf(c.initial), "approach");
+    EXPECT_EQ(c.Imitation().optimise_on_entering, "approach");
+    EXPECT_EQ(c.node("approach").via, (std::vector<std::string>{"lift", "pregrasp"}));
+    EXPECT_EQ(c.node("reach").via, std::vector<std::string>{"grasp"});
     EXPECT_EQ(c.node("reach").parent, "prepare");
   }
   EXPECT_EQ(LoadChart(ShippedChartPath("right")).hands.at("L1"), "right");
@@ -108,7 +110,7 @@ TEST(Chart, OtherMistakesAreNamed) {
   j["nodes"]["reach"]["objects"] = {"L2"};
   EXPECT_NE(Rejection(j).find("\"L2\" has no hand"), std::string::npos);
   j = Shipped("left");
-  j["nodes"]["reach"]["transitions"][1].erase("after");
+  j["nodes"]["reach"]["transitions"][1].erase("after");  // its timeout
   EXPECT_NE(Rejection(j).find("a timeout needs \"after\""), std::string::npos);
   j = Shipped("left");
   j["nodes"]["done"]["primitive"] = "hold";
@@ -128,7 +130,8 @@ TEST(Chart, OtherMistakesAreNamed) {
 TEST(ChartExecution, CriticalPredictionNeedsConfirmation) {
   const MovementRequest request = LoadRequest(std::string(MOTIF_SOURCE_DIR) + "/service/requests/stack_left.json");
   json j = Shipped("left");
-  j["nodes"]["reach"]["duration"] = 0.3;
+  j["nodes"]["approach"]["duration"] = 0.2;
+  j["nodes"]["reach"]["duration"] = 0.2;
   const StateChart chart = ParseChart(j, "short_reach.json");
   auto session = BuildSession(request);
   const Eigen::MatrixXd mean = MeanViaPoints(*session);

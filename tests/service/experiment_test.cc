@@ -288,7 +288,7 @@ TEST_F(ExperimentTest, ControlNodePublishesOnDds) {
   auto has = [](const std::vector<std::string>& v, const std::string& x) { return std::find(v.begin(), v.end(), x) != v.end(); };
   for (const char* t : {"entered", "prediction", "answer", "grasp_closed", "imitation", "released", "outcome"})
     EXPECT_TRUE(has(types, t)) << t;
-  for (const char* n : {"prepare", "reach", "grasp", "imitate", "release", "retract", "settle", "done"})
+  for (const char* n : {"prepare", "approach", "reach", "grasp", "imitate", "release", "retract", "settle", "done"})
     EXPECT_TRUE(has(entered, n)) << n;
   EXPECT_GT(state_samples, 50);
   EXPECT_GT(object_samples, 50);

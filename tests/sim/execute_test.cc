@@ -73,7 +73,7 @@ TEST(Execute, BimanualPutsL2DownBeforeTheRelease) {
   const nlohmann::json outcome = ExecuteRequest(request, MeanViaPoints(*BuildSession(request)), {}, &record);
   std::vector<std::string> phases;
   for (const auto& p : outcome["phases"]) phases.push_back(p["name"]);
-  EXPECT_EQ(phases, (std::vector<std::string>{"reach", "imitate", "place", "retract", "settle"}));
+  EXPECT_EQ(phases, (std::vector<std::string>{"approach", "reach", "imitate", "place", "retract", "settle"}));
   const auto& start = record["frames"][0]["objects"];
   const auto& objects = record["objects"];
   const int blue = static_cast<int>(std::find(objects.begin(), objects.end(), "cup_blue") - objects.begin());

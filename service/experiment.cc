@@ -32,6 +32,10 @@ using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 namespace fs = std::filesystem;
 
+// The primitive mean is executed without an answer only if its rollout keeps this far from
+// every joint limit (rad or m) besides the request's clearance.
+constexpr double kMeanLimitMargin = 1e-4;
+
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 json Finite(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
@@ -276,6 +280,8 @@ json RunExperiment(const ExperimentOptions& o) {
   std::unique_ptr<MovementSession> predicted;
   Eigen::MatrixXd mean_vias;
   double mean_clearance = std::numeric_limits<double>::infinity();
+  double mean_margin = std::numeric_limits<double>::infinity();  // joint limits along the mean's rollout
+  std::string mean_margin_joint;
   bool mean_free = false;
   std::string request_id, request_error;
   Clock::time_point sent{}, answered{};
@@ -293,7 +299,11 @@ json RunExperiment(const ExperimentOptions& o) {
       predicted = BuildSession(rq);
       const opt::MovementEvaluation ev = predicted->problem->EvaluateDetailed(predicted->problem->initial());
       mean_clearance = predicted->movement->MinimumClearance(ev.rollout.q);
-      mean_free = mean_clearance >= rq.clearance;
+      for (const movement::GroupMargin& g : predicted->movement->JointLimitMargins(ev.rollout.q))
+        if (g.margin < mean_margin) mean_margin = g.margin, mean_margin_joint = g.joint;
+      // Not pinned at a limit either: the rollout's IK stops a joint at its limit (margin 0),
+      // where physics overshoots it.
+      mean_free = mean_clearance >= rq.clearance && mean_margin > kMeanLimitMargin;
       mean_vias = MeanViaPoints(*predicted);
     } catch (const InputError& e) {
       request_error = e.what();
@@ -305,6 +315,8 @@ json RunExperiment(const ExperimentOptions& o) {
             {"domain", domain},
             {"mean_min_clearance_m", Finite(mean_clearance)},
             {"required_clearance_m", rq.clearance},
+            {"mean_joint_limit_margin", Finite(mean_margin)},
+            {"mean_joint_limit_joint", mean_margin_joint},
             {"mean_collision_free", mean_free}};
   };
   hooks.answer_ready = [&]() {
@@ -329,9 +341,12 @@ json RunExperiment(const ExperimentOptions& o) {
         answer_note = "the answer (status " + status + ") has no usable via-points: " + e.what() + "; ";
       }
     }
-    char clear[160];
-    std::snprintf(clear, sizeof clear, "the primitive mean keeps %.4f m clearance by prediction (required %.3f m)",
-                  mean_clearance, request.clearance);
+    char clear[320];
+    std::snprintf(clear, sizeof clear,
+                  "the primitive mean keeps %.4f m clearance (required %.3f m) and a joint-limit margin of %.4f%s%s "
+                  "by prediction",
+                  mean_clearance, request.clearance, mean_margin, mean_margin_joint.empty() ? "" : " at ",
+                  mean_margin_joint.c_str());
     if (!predicted) std::snprintf(clear, sizeof clear, "no prediction (%s)", request_error.c_str());
     if (mean_free && predicted) {
       c.via_points = mean_vias;
@@ -343,7 +358,11 @@ json RunExperiment(const ExperimentOptions& o) {
     const int live = client.WaitForServers(1, 0.0);
     if (live < 1 && no_server_since < 0) no_server_since = t;
     if (live >= 1) no_server_since = -1.0;
-    const std::string mean_why = predicted ? std::string("the primitive mean collides by prediction (") + clear + ")" : clear;
+    const std::string mean_why =
+        predicted ? std::string(mean_clearance < request.clearance ? "the primitive mean collides by prediction ("
+                                                                   : "the primitive mean runs into a joint limit by prediction (") +
+                        clear + ")"
+                  : clear;
     if (!answer_note.empty() || (no_server_since >= 0 && t - no_server_since > 2.0) || t - hold_start > 60.0) {
       c.kind = ImitationChoice::Kind::kAbort;
       c.why = answer_note + (answer_note.empty() ? "no optimised answer (" + std::string(live < 1 ? "no live optimisation server" : "waited 60 s") + ")" : std::string()) +

@@ -17,7 +17,7 @@
 ///      server with that state as "q0", so the optimisation runs while the robot reaches and
 ///      grasps. At the imitation node: the optimised via-points if they have arrived; else the
 ///      primitive mean if its kinematic rollout from the predicted start keeps the request's
-///      clearance; else the robot holds (stall_s counts it) until the answer comes, and gives
+///      clearance and stays off every joint limit (margin > 1e-4); else the robot holds (stall_s counts it) until the answer comes, and gives
 ///      up (failure, the reason in the events) when no live server is left for 2 s or after
 ///      60 s.
 ///

@@ -30,7 +30,7 @@ Solved SolveRequestFile(const std::string& name) {
 }
 
 void ExpectStacks(const std::string& robot) {
-  for (const std::string scene : {robot + "_stack", robot + "_stack_obstacle"}) {
+  for (const std::string& scene : {robot + "_stack", robot + "_stack_obstacle"}) {
     const Solved s = SolveRequestFile(scene);
     const MovementResult& r = s.result;
     EXPECT_EQ(r.status, MovementStatus::kConverged) << scene << ": " << MovementStatusName(r.status) << ": " << r.message;

@@ -74,6 +74,30 @@ class ExperimentTest : public ServiceTest {
     return len;
   }
   void CheckLeftHand(const std::vector<std::string>& names);
+  // The robot stands still exactly while the optimiser is still working: stall_s is the time
+  // from entering the imitation to the answer (0 when the answer came first, within one control
+  // period otherwise). Checked on every run; on a machine that is not overloaded the answer
+  // must also come first (the optimisation ends within the preparatory movement).
+  static void CheckStall(const json& r, const std::string& name) {
+    const int answer = EventIndex(r, "answer"), entered = EventIndex(r, "entered", "node", "imitate");
+    ASSERT_GE(answer, 0) << name;
+    ASSERT_GE(entered, 0) << name;
+    const double waited = std::max(0.0, r["events"][answer]["t"].get<double>() - r["events"][entered]["t"].get<double>());
+    if (Source(r) == "optimised") {
+      EXPECT_NEAR(r["stall_s"].get<double>(), waited, 0.011) << name << ": stall_s against the answer's lateness";
+    } else {
+      // The mean ran (collision-free by prediction) instead of waiting: no stall at all.
+      EXPECT_EQ(Source(r), "mean") << name;
+      EXPECT_EQ(r["stall_s"].get<double>(), 0.0) << name;
+    }
+    if (Overloaded()) {
+      std::printf("%s: load average above 2 per core: stall_s %.2f (the answer %.2f s after the imitation began)\n",
+                  name.c_str(), r["stall_s"].get<double>(), waited);
+    } else {
+      EXPECT_EQ(r["stall_s"].get<double>(), 0.0) << name;
+      EXPECT_LT(answer, EventIndex(r, "imitation")) << name << ": the answer came before the imitation started";
+    }
+  }
   static void CheckReportFields(const json& r) {
     std::vector<std::string> keys;
     for (auto it = r.begin(); it != r.end(); ++it) keys.push_back(it.key());
@@ -95,17 +119,14 @@ void ExperimentTest::CheckLeftHand(const std::vector<std::string>& names) {
     if (r.empty()) continue;
     CheckReportFields(r);
     EXPECT_TRUE(r["success"].get<bool>()) << name;
-    EXPECT_EQ(Source(r), "optimised") << name;
+    // A late answer on an overloaded machine lets a collision-free mean run instead (CheckStall).
+    if (!Overloaded() || Source(r) != "mean") {
+      EXPECT_EQ(Source(r), "optimised") << name;
+    }
     EXPECT_TRUE(r["optimisation_time_s"].is_number()) << name;
     EXPECT_LT(r["placement_error_m"].get<double>(), 0.01) << name;
     EXPECT_TRUE(r["imitation_error"].is_number()) << name;
-    if (Overloaded()) {
-      std::printf("%s: load average above 2 per core: stall_s %.2f not asserted\n", name.c_str(), r["stall_s"].get<double>());
-    } else {
-      EXPECT_EQ(r["stall_s"].get<double>(), 0.0) << name;
-      // The answer came before the imitation started.
-      EXPECT_LT(EventIndex(r, "answer"), EventIndex(r, "imitation")) << name;
-    }
+    CheckStall(r, name);
     for (const char* svg : {"clearance.svg", "tube.svg", "timeline.svg"})
       EXPECT_TRUE(std::filesystem::exists(run.out + "/" + svg)) << name << " " << svg;
     if (name == "stack-obstacle") {
@@ -140,7 +161,7 @@ TEST_F(ExperimentTest, RightHandStacks) {
     const json rep = Finish(*r, 0);
     if (rep.empty()) continue;
     EXPECT_TRUE(rep["success"].get<bool>());
-    if (!Overloaded()) EXPECT_EQ(rep["stall_s"].get<double>(), 0.0);
+    CheckStall(rep, r->out);
     const int g = EventIndex(rep, "grasp_closed");
     ASSERT_GE(g, 0);
     EXPECT_EQ(rep["events"][g]["hand"], "right_grasp");

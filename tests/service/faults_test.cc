@@ -135,7 +135,9 @@ TEST_F(ServiceTest, ThousandMalformedRequests) {
   // Under AddressSanitizer freed memory waits in its quarantine (256 MB by default) instead of
   // going back to the allocator, so RSS says nothing about a leak there; LeakSanitizer checks
   // the server at its exit instead (.ci/sanitize).
-  if (!MOTIF_TEST_SANITIZED_ALLOCATOR) EXPECT_LT(rss1 - rss0, 64 * 1024) << "server memory grew by more than 64 MB";
+  if (!MOTIF_TEST_SANITIZED_ALLOCATOR) {
+    EXPECT_LT(rss1 - rss0, 64 * 1024) << "server memory grew by more than 64 MB";
+  }
 
   // The next valid request is answered correctly: as solved in this process.
   const auto ok = client.Wait(client.Submit(base), 60);

@@ -1,7 +1,9 @@
 #include "service/experiment.h"
 
 #include "model/error.h"
+#include "model/json_input.h"
 #include "model/scene.h"
+#include "service/batch/generate.h"
 #include "service/dds/client.h"
 #include "service/plot/svg_plot.h"
 #include "solver/learning/demonstrations.h"
@@ -18,6 +20,8 @@
 #include <fcntl.h>
 #include <fstream>
 #include <optional>
+#include <random>
+#include <sstream>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <thread>
@@ -211,72 +215,14 @@ void WritePlots(const json& record, const json& outcome, const fs::path& dir, co
   }
 }
 
-}  // namespace
-
-const std::vector<std::string>& ExperimentNames() {
-  static const std::vector<std::string> n{"stack", "stack-obstacle", "rotate", "bimanual"};
-  return n;
-}
-
-std::string ExperimentRequestPath(const std::string& name) {
-  for (const Definition& d : Definitions())
-    if (d.name == name) return std::string(MOTIF_SERVICE_DIR) + "/requests/" + d.request + ".json";
-  throw InputError("unknown experiment \"" + name + "\" (expected stack, stack-obstacle, rotate or bimanual)");
-}
-
-json RunExperiment(const ExperimentOptions& o) {
-  const auto t_start = Clock::now();
-  const auto def = std::find_if(Definitions().begin(), Definitions().end(), [&](const Definition& d) { return d.name == o.name; });
-  if (def == Definitions().end() && o.request.empty())
-    throw InputError("experiment: unknown experiment \"" + o.name + "\" (expected stack, stack-obstacle, rotate or bimanual)");
-  if (o.hand != "left" && o.hand != "right") throw InputError("--hand: expected left or right, got \"" + o.hand + "\"");
-  if (o.name == "bimanual" && o.hand != "left")
-    throw InputError("--hand: the bimanual experiment holds L2 in the right hand and L1 in the left (--hand left)");
-  if (!(o.speed >= 0.0) || !std::isfinite(o.speed)) throw InputError("--speed: expected a number >= 0");
-  const fs::path dir = o.out;
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw InputError("--out: cannot create '" + o.out + "': " + ec.message());
-
-  // The chart (validated before anything runs).
-  const StateChart chart = LoadChart(o.chart.empty() ? ShippedChartPath(o.name == "bimanual" ? "bimanual" : o.hand) : o.chart);
-
-  // 1-2. Demonstrations → primitive → request (or a given request with its primitive).
+// 4-5. The controller executes the chart for `request` with the server(s) of `client`; the
+// imitation's request goes out at the reach. Writes DIR/report.json (and, when `full`,
+// record.json and the plots). `server` (may be null) is stopped when the execution has ended.
+json RunChart(const ExperimentOptions& o, const StateChart& chart, const MovementRequest& request, dds::Client& client,
+              int domain, const fs::path& dir, Clock::time_point t_start, bool full,
+              std::unique_ptr<ServerProcess>* server) {
   const bool tty = o.progress && isatty(fileno(stdout));
-  MovementRequest request;
-  if (o.request.empty()) {
-    if (tty) std::printf("%s: demonstrations and learning ...\n", o.name.c_str()), std::fflush(stdout);
-    const learning::Primitive primitive = LearnPrimitive(*def, dir);
-    request = LoadRequest(std::string(MOTIF_SERVICE_DIR) + "/requests/" + def->request + ".json");
-    request.name = o.name;
-    request.primitive = primitive;
-  } else {
-    request = LoadRequest(o.request);
-  }
-  request.hand = o.hand;
-  if (!o.robot.empty()) request.robot = o.robot;
-  if (!o.scene.empty()) request.scene = LoadScene(o.scene);
-  if (!o.solver.empty()) UseBackend(request, o.solver);
-  auto session = BuildSession(request);  // validates the request; names of the joints
-
-  // 3. The server.
-  if (!std::getenv("CYCLONEDDS_URI"))
-    setenv("CYCLONEDDS_URI", ("file://" + std::string(MOTIF_SERVICE_DIR) + "/dds/cyclonedds-loopback.xml").c_str(), 1);
-  // Its own server on a domain of 220-229 (the service tests use 20-219); two experiments that
-  // meet on one domain share their servers, which answer each its own requests.
-  const int domain = o.domain >= 0 ? o.domain : 220 + static_cast<int>(getpid() % 10);
-  std::unique_ptr<ServerProcess> server;
-  if (o.domain < 0 && o.start_server) server = std::make_unique<ServerProcess>(domain, (dir / "serve.log").string(), o.motif_exe);
-  dds::ClientOptions co;
-  co.domain = domain;
-  dds::Client client(co);
-  if (tty) std::printf("%s: waiting for the optimisation server on DDS domain %d ...\n", o.name.c_str(), domain), std::fflush(stdout);
-  const int servers = client.WaitForServers(1, server ? 20.0 : 2.0);
-  if (server && servers < 1)
-    throw std::runtime_error("the motif serve started for the run did not announce itself within 20 s (see " +
-                             (dir / "serve.log").string() + ")");
-
-  // 4. The controller executes the chart; the imitation's request goes out at the reach.
+  auto session = BuildSession(request);  // the joints' names
   std::unique_ptr<MovementSession> predicted;
   Eigen::MatrixXd mean_vias;
   double mean_clearance = std::numeric_limits<double>::infinity();
@@ -394,7 +340,7 @@ json RunExperiment(const ExperimentOptions& o) {
   json outcome = ExecuteChart(request, chart, Eigen::MatrixXd(), eo, hooks, &record);
   // An answer that came after the movement started still counts for the optimisation time.
   hooks.answer_ready();
-  server.reset();
+  if (server) server->reset();
 
   // 5. The report.
   json events = outcome["chart_events"];
@@ -418,11 +364,318 @@ json RunExperiment(const ExperimentOptions& o) {
     std::ofstream f(dir / "report.json");
     f << report.dump(2) << "\n";
     if (!f) throw InputError("--out: cannot write " + (dir / "report.json").string());
-    std::ofstream r(dir / "record.json");
-    r << record.dump() << "\n";
+    if (full) {
+      std::ofstream r(dir / "record.json");
+      r << record.dump() << "\n";
+    }
   }
-  WritePlots(record, outcome, dir, "motif experiment " + o.name + " (" + o.hand + ")");
+  if (full) WritePlots(record, outcome, dir, "motif experiment " + o.name + " (" + o.hand + ")");
   return report;
+}
+
+}  // namespace
+
+const std::vector<std::string>& ExperimentNames() {
+  static const std::vector<std::string> n{"stack", "stack-obstacle", "rotate", "bimanual"};
+  return n;
+}
+
+std::string ExperimentRequestPath(const std::string& name) {
+  for (const Definition& d : Definitions())
+    if (d.name == name) return std::string(MOTIF_SERVICE_DIR) + "/requests/" + d.request + ".json";
+  throw InputError("unknown experiment \"" + name + "\" (expected stack, stack-obstacle, rotate or bimanual)");
+}
+
+json RunExperiment(const ExperimentOptions& o) {
+  const auto t_start = Clock::now();
+  const auto def = std::find_if(Definitions().begin(), Definitions().end(), [&](const Definition& d) { return d.name == o.name; });
+  if (def == Definitions().end() && o.request.empty())
+    throw InputError("experiment: unknown experiment \"" + o.name + "\" (expected stack, stack-obstacle, rotate or bimanual)");
+  if (o.hand != "left" && o.hand != "right") throw InputError("--hand: expected left or right, got \"" + o.hand + "\"");
+  if (o.name == "bimanual" && o.hand != "left")
+    throw InputError("--hand: the bimanual experiment holds L2 in the right hand and L1 in the left (--hand left)");
+  if (!(o.speed >= 0.0) || !std::isfinite(o.speed)) throw InputError("--speed: expected a number >= 0");
+  const fs::path dir = o.out;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError("--out: cannot create '" + o.out + "': " + ec.message());
+
+  // The chart (validated before anything runs).
+  const StateChart chart = LoadChart(o.chart.empty() ? ShippedChartPath(o.name == "bimanual" ? "bimanual" : o.hand) : o.chart);
+
+  // 1-2. Demonstrations → primitive → request (or a given request with its primitive).
+  const bool tty = o.progress && isatty(fileno(stdout));
+  MovementRequest request;
+  if (o.request.empty()) {
+    if (tty) std::printf("%s: demonstrations and learning ...\n", o.name.c_str()), std::fflush(stdout);
+    const learning::Primitive primitive = LearnPrimitive(*def, dir);
+    request = LoadRequest(std::string(MOTIF_SERVICE_DIR) + "/requests/" + def->request + ".json");
+    request.name = o.name;
+    request.primitive = primitive;
+  } else {
+    request = LoadRequest(o.request);
+  }
+  request.hand = o.hand;
+  if (!o.robot.empty()) request.robot = o.robot;
+  if (!o.scene.empty()) request.scene = LoadScene(o.scene);
+  if (!o.solver.empty()) UseBackend(request, o.solver);
+  auto session = BuildSession(request);  // validates the request; names of the joints
+
+  // 3. The server.
+  if (!std::getenv("CYCLONEDDS_URI"))
+    setenv("CYCLONEDDS_URI", ("file://" + std::string(MOTIF_SERVICE_DIR) + "/dds/cyclonedds-loopback.xml").c_str(), 1);
+  // Its own server on a domain of 220-229 (the service tests use 20-219); two experiments that
+  // meet on one domain share their servers, which answer each its own requests.
+  const int domain = o.domain >= 0 ? o.domain : 220 + static_cast<int>(getpid() % 10);
+  std::unique_ptr<ServerProcess> server;
+  if (o.domain < 0 && o.start_server) server = std::make_unique<ServerProcess>(domain, (dir / "serve.log").string(), o.motif_exe);
+  dds::ClientOptions co;
+  co.domain = domain;
+  dds::Client client(co);
+  if (tty) std::printf("%s: waiting for the optimisation server on DDS domain %d ...\n", o.name.c_str(), domain), std::fflush(stdout);
+  const int servers = client.WaitForServers(1, server ? 20.0 : 2.0);
+  if (server && servers < 1)
+    throw std::runtime_error("the motif serve started for the run did not announce itself within 20 s (see " +
+                             (dir / "serve.log").string() + ")");
+
+  return RunChart(o, chart, request, client, domain, dir, t_start, true, &server);
+}
+
+namespace {
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::string CsvField(const json& v) {
+  if (v.is_null()) return "";
+  if (v.is_boolean()) return v.get<bool>() ? "1" : "0";
+  if (v.is_number()) {
+    char b[64];
+    std::snprintf(b, sizeof b, "%.6g", v.get<double>());
+    return b;
+  }
+  std::string t = v.is_string() ? v.get<std::string>() : v.dump();
+  std::string q = "\"";
+  for (char c : t) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+void ProgressBar(int done, int total, int ok, double wall) {
+  constexpr int kWidth = 30;
+  const int fill = total ? done * kWidth / total : kWidth;
+  std::fprintf(stderr, "\r  [%s%s] %d/%d runs, %d succeeded, %.0f s", std::string(fill, '#').c_str(),
+               std::string(kWidth - fill, ' ').c_str(), done, total, ok, wall);
+  if (done == total) std::fprintf(stderr, "\n");
+  std::fflush(stderr);
+}
+
+}  // namespace
+
+std::string SweepSummaryText(const json& s) {
+  auto num = [&](const char* k) { return s[k].is_number() ? s[k].get<double>() : NAN; };
+  char buf[1024];
+  std::snprintf(buf, sizeof buf,
+                "sweep %s (%s hand, seed %lld): %d of %d runs succeeded (success fraction %.3f)\n"
+                "  median placement error %.2f mm; min clearance over the runs %.4f m\n"
+                "  wall time %.1f s for the sweep (median %.2f s per run)\n",
+                s["experiment"].get<std::string>().c_str(), s["hand"].get<std::string>().c_str(),
+                s["seed"].get<long long>(), s["successes"].get<int>(), s["runs"].get<int>(), num("success_fraction"),
+                num("median_placement_error_m") * 1000, num("min_clearance_m"), num("wall_time_s"),
+                num("median_run_wall_time_s"));
+  return buf;
+}
+
+json RunSweep(const ExperimentOptions& o) {
+  const auto t_start = Clock::now();
+  if (o.sweep < 1 || o.sweep > 10000) throw InputError("--sweep: expected 1 ... 10000 variations, got " + std::to_string(o.sweep));
+  if (!o.request.empty()) throw InputError("--sweep: runs the experiment's own request (not with --request)");
+  const auto def = std::find_if(Definitions().begin(), Definitions().end(), [&](const Definition& d) { return d.name == o.name; });
+  if (def == Definitions().end())
+    throw InputError("experiment: unknown experiment \"" + o.name + "\" (expected stack, stack-obstacle, rotate or bimanual)");
+  if (o.hand != "left" && o.hand != "right") throw InputError("--hand: expected left or right, got \"" + o.hand + "\"");
+  if (o.name == "bimanual" && o.hand != "left")
+    throw InputError("--hand: the bimanual experiment holds L2 in the right hand and L1 in the left (--hand left)");
+  if (!(o.speed >= 0.0) || !std::isfinite(o.speed)) throw InputError("--speed: expected a number >= 0");
+  const fs::path dir = o.out;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError("--out: cannot create '" + o.out + "': " + ec.message());
+  const StateChart chart = LoadChart(o.chart.empty() ? ShippedChartPath(o.name == "bimanual" ? "bimanual" : o.hand) : o.chart);
+
+  // The primitive, learnt once; the base request and its scene's JSON.
+  const bool tty = o.progress && isatty(fileno(stdout));
+  if (tty) std::printf("%s: demonstrations and learning ...\n", o.name.c_str()), std::fflush(stdout);
+  const learning::Primitive primitive = LearnPrimitive(*def, dir);
+  const std::string request_path = std::string(MOTIF_SERVICE_DIR) + "/requests/" + def->request + ".json";
+  MovementRequest base = LoadRequest(request_path);
+  base.name = o.name;
+  base.primitive = primitive;
+  base.hand = o.hand;
+  if (!o.robot.empty()) base.robot = o.robot;
+  if (!o.solver.empty()) UseBackend(base, o.solver);
+  json base_scene;
+  std::string scene_path = o.scene;
+  if (scene_path.empty()) {
+    const json rq = LoadJsonFile(request_path, "request");
+    if (rq["scene"].is_string())
+      scene_path = (fs::path(request_path).parent_path() / rq["scene"].get<std::string>()).lexically_normal().string();
+    else
+      base_scene = rq["scene"];
+  }
+  if (!scene_path.empty()) base_scene = LoadJsonFile(scene_path, "scene file");
+  if (!base_scene.is_object() || !base_scene.contains("objects") || !base_scene["objects"].is_array())
+    throw InputError((scene_path.empty() ? std::string("scene") : scene_path) + ": expected a scene with \"objects\"");
+  base.scene = ParseScene(base_scene.dump(), scene_path.empty() ? "scene" : scene_path);
+  const auto base_session = BuildSession(base);  // validates; the robot's joints for the posture
+
+  // One server for the sweep.
+  if (!std::getenv("CYCLONEDDS_URI"))
+    setenv("CYCLONEDDS_URI", ("file://" + std::string(MOTIF_SERVICE_DIR) + "/dds/cyclonedds-loopback.xml").c_str(), 1);
+  const int domain = o.domain >= 0 ? o.domain : 220 + static_cast<int>(getpid() % 10);
+  std::unique_ptr<ServerProcess> server;
+  if (o.domain < 0 && o.start_server) server = std::make_unique<ServerProcess>(domain, (dir / "serve.log").string(), o.motif_exe);
+  dds::ClientOptions co;
+  co.domain = domain;
+  dds::Client client(co);
+  const int servers = client.WaitForServers(1, server ? 20.0 : 5.0);
+  if (servers < 1)
+    throw std::runtime_error(server ? "the motif serve started for the sweep did not announce itself within 20 s (see " +
+                                          (dir / "serve.log").string() + ")"
+                                    : "no motif serve on DDS domain " + std::to_string(domain));
+
+  batch::GenerateOptions go;  // bench-gen's ranges
+  ExperimentOptions run_options = o;
+  run_options.progress = false;
+  json draws = json::array();
+  std::ofstream csv(dir / "sweep.csv");
+  if (!csv) throw InputError("--out: cannot write " + (dir / "sweep.csv").string());
+  csv << "run,seed,attempts,success,placement_error_m,tilt_deg,min_clearance_m,imitation_error,optimisation_time_s,"
+         "stall_s,source,sim_time_s,wall_time_s,message\n";
+  int ok = 0;
+  std::vector<double> placements, walls, clearances;
+  std::vector<double> xs, ys_place, ys_clear;
+  if (tty) ProgressBar(0, o.sweep, 0, 0.0);
+  for (int i = 0; i < o.sweep; ++i) {
+    const auto t_run = Clock::now();
+    const long long run_seed = o.seed * 1000003LL + i;
+    std::mt19937 rng(static_cast<std::uint32_t>(run_seed));
+    MovementRequest request = base;
+    json drawn, scene;
+    std::string why;
+    int attempt = 0;
+    bool valid = false;
+    char name[32];
+    std::snprintf(name, sizeof name, "run_%03d", i);
+    for (; attempt < go.max_attempts && !valid; ++attempt) {
+      scene = batch::DrawSceneVariation(base_scene, *base_session->model, go, rng, &drawn);
+      if (const std::string pair = batch::SceneOverlap(scene); !pair.empty()) {
+        why = "objects overlap: " + pair;
+        continue;
+      }
+      try {
+        request.scene = ParseScene(scene.dump(), std::string(name) + " scene");
+        BuildSession(request);
+        valid = true;
+      } catch (const InputError& e) {
+        why = e.what();
+      }
+    }
+    if (!valid)
+      throw InputError("--sweep: variation " + std::to_string(i) + ": no valid draw in " + std::to_string(go.max_attempts) +
+                       " attempts (last: " + why + ")");
+    const fs::path run_dir = dir / name;
+    fs::create_directories(run_dir);
+    std::ofstream(run_dir / "scene.json") << scene.dump(1) << "\n";
+    run_options.out = run_dir.string();
+    json report;
+    std::string source, message;
+    try {
+      report = RunChart(run_options, chart, request, client, domain, run_dir, t_run, false, nullptr);
+      for (const json& e : report["events"]) {
+        if (e.value("type", "") == "imitation") source = e.value("source", "");
+        if (e.value("type", "") == "outcome") message = e.value("message", "");
+      }
+    } catch (const InputError& e) {  // a variation the controller cannot execute: a failed run
+      report = {{"success", false}, {"placement_error_m", nullptr}, {"tilt_deg", nullptr}, {"min_clearance_m", nullptr},
+                {"imitation_error", nullptr}, {"optimisation_time_s", nullptr}, {"stall_s", nullptr},
+                {"sim_time_s", nullptr}, {"wall_time_s", Since(t_run)}};
+      message = std::string("invalid: ") + e.what();
+    }
+    const bool success = report["success"].get<bool>();
+    ok += success;
+    if (report["placement_error_m"].is_number()) placements.push_back(report["placement_error_m"].get<double>());
+    if (report["min_clearance_m"].is_number()) clearances.push_back(report["min_clearance_m"].get<double>());
+    walls.push_back(report["wall_time_s"].get<double>());
+    xs.push_back(i);
+    ys_place.push_back(report["placement_error_m"].is_number() ? 1000 * report["placement_error_m"].get<double>() : NAN);
+    ys_clear.push_back(report["min_clearance_m"].is_number() ? report["min_clearance_m"].get<double>() : NAN);
+    csv << i << "," << run_seed << "," << attempt << "," << (success ? 1 : 0);
+    for (const char* k : {"placement_error_m", "tilt_deg", "min_clearance_m", "imitation_error", "optimisation_time_s",
+                          "stall_s"})
+      csv << "," << CsvField(report[k]);
+    csv << "," << CsvField(source) << "," << CsvField(report["sim_time_s"]) << "," << CsvField(report["wall_time_s"]) << ","
+        << CsvField(message) << "\n";
+    csv.flush();
+    draws.push_back({{"run", i}, {"seed", run_seed}, {"attempts", attempt}, {"draw", drawn}, {"success", success}});
+    if (tty) ProgressBar(i + 1, o.sweep, ok, Since(t_start));
+  }
+  server.reset();
+  const double clear_min = clearances.empty() ? NAN : *std::min_element(clearances.begin(), clearances.end());
+  json summary{{"experiment", o.name},
+               {"hand", o.hand},
+               {"seed", o.seed},
+               {"runs", o.sweep},
+               {"successes", ok},
+               {"success_fraction", double(ok) / o.sweep},
+               {"median_placement_error_m", Finite(Median(placements))},
+               {"min_clearance_m", Finite(clear_min)},
+               {"wall_time_s", Since(t_start)},
+               {"median_run_wall_time_s", Finite(Median(walls))},
+               {"speed", o.speed}};
+  {
+    std::ofstream f(dir / "sweep.json");
+    f << json{{"summary", summary},
+              {"ranges",
+               {{"object_xy_m", go.object_xy},
+                {"obstacle_xy_m", go.obstacle_xy},
+                {"obstacle_yaw_rad", go.obstacle_yaw},
+                {"obstacle_scale", {go.obstacle_scale_lo, go.obstacle_scale_hi}},
+                {"posture_rad", go.posture}}},
+              {"rng", "run i: std::mt19937(seed * 1000003 + i), uniform draws (motif bench-gen)"},
+              {"runs", draws}}
+             .dump(1)
+      << "\n";
+    std::ofstream md(dir / "summary.md");
+    md << "# motif experiment " << o.name << " --sweep " << o.sweep << " --seed " << o.seed << "\n\n```\n"
+       << SweepSummaryText(summary) << "```\n\nOne row per run in sweep.csv; the draws in sweep.json.\n";
+    if (!md) throw InputError("--out: cannot write " + (dir / "summary.md").string());
+  }
+  {
+    plot::Figure fig;
+    fig.title = "motif experiment " + o.name + " --sweep " + std::to_string(o.sweep) + ": per run";
+    fig.panels.resize(2);
+    fig.panels[0].x_label = fig.panels[1].x_label = "run";
+    fig.panels[0].y_label = "placement error [mm]";
+    fig.panels[1].y_label = "min clearance [m]";
+    plot::Line& a = fig.panels[0].lines.emplace_back();
+    a.label = "placement error";
+    a.markers = true;
+    a.x = xs;
+    a.y = ys_place;
+    fig.panels[0].hlines.push_back(10.0);
+    plot::Line& b = fig.panels[1].lines.emplace_back();
+    b.label = "min clearance";
+    b.markers = true;
+    b.x = xs;
+    b.y = ys_clear;
+    fig.panels[1].hlines.push_back(0.0);
+    plot::WriteSvg(fig, (dir / "sweep.svg").string());
+  }
+  return summary;
 }
 
 }  // namespace motif

@@ -62,6 +62,8 @@ struct ExperimentOptions {
   bool yes = false;            ///< confirm critical predictions
   double speed = 1.0;          ///< simulated s per wall s (0: as fast as possible)
   bool progress = false;       ///< a progress line on a terminal
+  int sweep = 0;               ///< > 0: RunSweep's number of scene variations
+  long long seed = 1;          ///< RunSweep's seed
   /// Called for every chart event and after every control step (the controller node publishes).
   std::function<void(const nlohmann::json&)> on_event;
   std::function<void(const StepInfo&)> on_step;
@@ -75,5 +77,26 @@ std::string ExperimentRequestPath(const std::string& name);
 /// Runs one experiment and writes DIR/report.json and the files beside it; returns the
 /// report. InputError for bad options (unknown experiment, hand, files; a malformed chart).
 nlohmann::json RunExperiment(const ExperimentOptions& options);
+
+/// `motif experiment NAME --sweep N --seed S --out DIR`: N seeded variations of the
+/// experiment's scene, each run end to end (steps 2-4 above) with the primitive learnt once and
+/// one optimisation server for the whole sweep (started for it, or the one(s) on `domain`).
+/// Variation i draws from std::mt19937(S·1000003 + i) exactly as `motif bench-gen` does
+/// (service/batch/generate.h, its default ranges): L1, L2 and the other objects x, y ± 0.04 m;
+/// obstacles x, y ± 0.03 m, yaw ± 0.35 rad, horizontal size and height × [0.8, 1.2] each; every
+/// revolute joint of the start posture ± 0.1 rad (clipped into its limits). A draw whose objects
+/// overlap or whose request cannot be built (e.g. the preparatory reach does not reach) is
+/// redrawn, up to 50 times.
+/// Writes DIR/run_<iii>/{scene.json, report.json}, DIR/sweep.csv (one row per run: run, seed,
+/// attempts, success, placement_error_m, tilt_deg, min_clearance_m, imitation_error,
+/// optimisation_time_s, stall_s, source, sim_time_s, wall_time_s, message), DIR/sweep.json (the
+/// draws), DIR/sweep.svg (placement error and clearance per run) and DIR/summary.md; returns
+/// the summary {"experiment", "runs", "successes", "success_fraction",
+/// "median_placement_error_m" (over the runs with a measured placement),
+/// "min_clearance_m" (smallest over the runs; null: no obstacle), "wall_time_s" (whole sweep),
+/// "median_run_wall_time_s"}. A progress bar on a terminal only.
+nlohmann::json RunSweep(const ExperimentOptions& options);
+/// The summary of RunSweep as the lines printed on stdout (and in summary.md).
+std::string SweepSummaryText(const nlohmann::json& summary);
 
 }  // namespace motif

@@ -159,6 +159,15 @@ std::string Overlap(const json& scene) {
 
 }  // namespace
 
+json DrawSceneVariation(const json& base_scene, const Model& robot, const GenerateOptions& o, std::mt19937& rng,
+                        json* record) {
+  Draw d = DrawScene(base_scene, robot, o, rng);
+  if (record) *record = d.record;
+  return d.scene;
+}
+
+std::string SceneOverlap(const json& scene) { return Overlap(scene); }
+
 std::vector<std::string> GenerateRequests(const GenerateOptions& o) {
   if (o.count < 1 || o.count > 100000) throw InputError("--count: expected 1 … 100000, got " + std::to_string(o.count));
   if (o.out.empty()) throw InputError("--out: required (the directory to write the request set to)");

@@ -21,8 +21,15 @@
 /// Output: DIR/<request name>_<iii>.json (inline scene, the template's other settings, "seed"
 /// = the problem's seed), DIR/<primitive file name> (a copy of the template's primitive, so
 /// DIR is self-contained), DIR/generation.json.
+#include <nlohmann/json.hpp>
+
+#include <random>
 #include <string>
 #include <vector>
+
+namespace motif {
+class Model;
+}
 
 namespace motif::batch {
 
@@ -36,6 +43,15 @@ struct GenerateOptions {
   double obstacle_scale_lo = 0.8, obstacle_scale_hi = 1.2, posture = 0.1;
   int max_attempts = 50;
 };
+
+/// One draw of the variations above from `rng` applied to a scene's JSON (`robot`: the model
+/// whose revolute joints get the posture variation); `record` (if not null) receives what was
+/// drawn. Used by `motif bench-gen` and `motif experiment --sweep` (service/experiment.h).
+nlohmann::json DrawSceneVariation(const nlohmann::json& base_scene, const Model& robot, const GenerateOptions& options,
+                                  std::mt19937& rng, nlohmann::json* record = nullptr);
+/// Two non-table world objects of a scene's JSON closer than 1 cm (horizontal bounding
+/// circles): "a / b", else "".
+std::string SceneOverlap(const nlohmann::json& scene);
 
 /// Writes the request set; returns the request files written. Throws InputError for a bad
 /// scene or template, a scene without a template, or a problem with no valid draw.

@@ -43,12 +43,26 @@ Runner Setup(CLI::App& app) {
                  "simulated seconds per wall-clock second (default 1: real time, as a robot; 0: as fast as possible)");
   app.add_flag("--yes", o->yes, "confirm critical predictions (collision, joint limit, unreachable target) automatically");
   app.add_flag("--json", *json_out, "print report.json instead of the summary");
+  app.add_option("--sweep", o->sweep,
+                 "run N seeded variations of the scene (placements, obstacle yaw and size, start posture; the ranges "
+                 "of bench-gen) with one server: DIR/sweep.csv, DIR/summary.md");
+  app.add_option("--seed", o->seed, "seed of the sweep's variations (default 1)");
   app.footer(
       "Demonstrations -> learnt primitive -> motif serve -> the controller runs the state chart in Bullet; the\n"
       "imitation's optimisation is requested over DDS when the reach starts. Exit status: 0 success, 1 failed,\n"
-      "2 invalid input, 3 other errors. Uses CYCLONEDDS_URI (default: service/dds/cyclonedds-loopback.xml).");
+      "2 invalid input, 3 other errors\n"
+      "(--sweep: 0 when every run succeeded, 1 otherwise). Uses CYCLONEDDS_URI (default: service/dds/cyclonedds-loopback.xml).");
   return [o, json_out] {
     o->progress = !*json_out;
+    if (o->sweep != 0) {  // exit 0 only when every run succeeded
+      const nlohmann::json summary = RunSweep(*o);
+      if (*json_out)
+        std::printf("%s\n", summary.dump().c_str());
+      else
+        std::printf("%s  runs in %s/sweep.csv, summary in %s/summary.md\n", SweepSummaryText(summary).c_str(),
+                    o->out.c_str(), o->out.c_str());
+      return summary["successes"].get<int>() == summary["runs"].get<int>() ? 0 : 1;
+    }
     const nlohmann::json report = RunExperiment(*o);
     if (*json_out)
       std::printf("%s\n", report.dump().c_str());

@@ -318,5 +318,46 @@ TEST_F(ExperimentTest, MalformedChartIsRejectedNamingTheNode) {
   }
 }
 
+// The generalisation sweep (--sweep): 10 seeded variations of stack-obstacle (placements,
+// obstacle yaw and size, start posture), unpaced, one server of the test's for the whole sweep.
+// Its success fraction is printed; at least 9 of 10 succeed; sweep.csv has a row per run.
+TEST_F(ExperimentTest, SweepOfTenStackObstacleVariations) {
+  StartServer("sweep", 1);
+  {
+    dds::Client client(ClientOn(domain_));
+    ASSERT_EQ(client.WaitForServers(1, 20.0), 1);
+  }
+  const std::string out = (dir_ / "sweep").string(), log = (dir_ / "sweep.txt").string();
+  const int rc = Wait(Start({MOTIF_EXE, "experiment", "stack-obstacle", "--sweep", "10", "--seed", "1", "--speed", "0",
+                             "--domain", std::to_string(domain_), "--out", out},
+                            log, log),
+                      300.0);
+  std::ifstream in(log);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::printf("%s", text.c_str());
+  EXPECT_TRUE(rc == 0 || rc == 1) << text;
+  ASSERT_TRUE(std::filesystem::exists(out + "/sweep.csv")) << text;
+  EXPECT_TRUE(std::filesystem::exists(out + "/summary.md"));
+  EXPECT_TRUE(std::filesystem::exists(out + "/sweep.svg"));
+  std::ifstream csv(out + "/sweep.csv");
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line.rfind("run,seed,attempts,success,placement_error_m", 0), 0u) << line;
+  int rows = 0, ok = 0;
+  while (std::getline(csv, line)) {
+    ++rows;
+    // run,seed,attempts,success,...
+    std::size_t c = 0;
+    for (int k = 0; k < 3; ++k) c = line.find(',', c) + 1;
+    ok += line.compare(c, 2, "1,") == 0;
+  }
+  EXPECT_EQ(rows, 10);
+  const json summary = ReadJson(out + "/sweep.json")["summary"];
+  EXPECT_EQ(summary["successes"].get<int>(), ok);
+  std::printf("stack-obstacle sweep: success fraction %.2f (%d of %d)\n", summary["success_fraction"].get<double>(), ok, rows);
+  EXPECT_GE(ok, 9) << text;
+  EXPECT_NE(text.find("success fraction"), std::string::npos) << text;
+}
+
 }  // namespace
 }  // namespace motif::test

@@ -3,6 +3,7 @@
 #include "model/body_schema.h"
 #include "model/error.h"
 #include "model/kinematics.h"
+#include "model/linked_objects.h"
 #include "solver/collision_cost.h"
 #include "solver/controller.h"
 #include "solver/optim/costs.h"
@@ -118,14 +119,21 @@ struct ActiveNode {
 // Everything one execution needs, stepping the controller and the world together.
 class Runner {
  public:
-  Runner(MovementSession& s, const ExecuteOptions& o, json* record, const StateChart& chart, const ChartHooks& hooks)
-      : s_(s), model_(*s.model), o_(o), record_(record), chart_(chart), hooks_(hooks), data_(model_) {}
+  Runner(MovementSession& s, const ExecuteOptions& o, json* record, const StateChart& chart, const ChartHooks& hooks,
+         bool look_only = false)
+      : s_(s), model_(*s.model), o_(o), record_(record), chart_(chart), hooks_(hooks), data_(model_), look_only_(look_only) {}
 
   json Run(const Eigen::MatrixXd& vias);
 
  private:
   void RestoreSceneSchema();
   void UpdateObjectsFromWorld();
+  // Perception: the camera's observations and the body schema into the memory, the estimates
+  // into the model.
+  void Perceive();
+  // The pose of an object as the controller knows it (memory estimate with perception).
+  Iso3 ObjectPose(int b) const;
+  json PerceptionJson() const;
   void ControlStep(Controller& c, const std::string& phase);
   void HoldStep(const std::string& name);
   void Observe(const std::string& phase, const Eigen::VectorXd& q_cmd);
@@ -208,6 +216,20 @@ class Runner {
   std::shared_ptr<CollisionCost> move_collision_;
   std::vector<double> imit_t_, imit_maha_;
   std::vector<Eigen::VectorXd> imit_x_, imit_mu_, imit_sd_;
+  // Perception.
+  bool look_only_ = false;
+  std::unique_ptr<sim::HeadCamera> camera_;
+  std::unique_ptr<ObjectMemory> memory_;
+  std::map<int, Iso3> scene_pose_;           // object → pose at the start (unknown objects)
+  std::set<int> furniture_;                  // role "table": known from the scene, not perceived
+  std::map<int, double> min_confidence_;     // object → smallest confidence after its first observation
+  std::set<int> lost_ever_;
+  std::vector<double> perc_t_;
+  std::map<int, std::vector<double>> perc_conf_;
+  double next_sample_ = 0.0;
+  json attention_ = json::object();
+  std::map<size_t, Iso3> occlusion_home_;
+  std::set<size_t> occlusion_done_;
 };
 
 void Runner::RestoreSceneSchema() {
@@ -220,7 +242,83 @@ void Runner::RestoreSceneSchema() {
   }
 }
 
+Iso3 Runner::ObjectPose(int b) const {
+  if (!memory_) return world_->BodyPose(b);
+  const MemoryEntry& e = memory_->entry(b);
+  if (e.known() && !furniture_.count(b)) {
+    // The estimate's position and heading (objects stand upright on the table): the reach's
+    // Euler-angle targets stay continuous although the grasp frame is at pitch 90°, where the
+    // estimate's small tilt noise would swing roll and yaw.
+    Iso3 X = Iso3::Identity();
+    X.translation() = e.pose.translation();
+    X.linear() = Eigen::AngleAxisd(std::atan2(e.pose.linear()(1, 0), e.pose.linear()(0, 0)), Vec3::UnitZ()).toRotationMatrix();
+    return X;
+  }
+  const auto it = scene_pose_.find(b);
+  return it == scene_pose_.end() ? world_->BodyPose(b) : it->second;
+}
+
+void Runner::Perceive() {
+  const double t = world_->time();
+  memory_->Advance(t);
+  for (const sim::Observation& ob : camera_->Observe(*world_)) memory_->Observe(ob.body, ob.time, ob.pose);
+  Data d(model_);
+  ForwardKinematics(model_, d, q_meas_);
+  for (const MemoryEntry& e : memory_->entries())
+    if (CarriedInModel(model_, e.body)) memory_->Carry(e.body, t, d.X_WB[e.body]);  // the body schema
+  memory_->WriteTo(model_, d);
+  // Objects standing in the world: the estimate's position and heading (ObjectPose), so that
+  // the tasks, the obstacles and the body schema at a grasp do not take the estimate's tilt
+  // noise.
+  for (const MemoryEntry& e : memory_->entries())
+    if (e.known() && !e.carried && model_.body(e.body).parent == 0) model_.mutable_body(e.body).joint.X_PJ = ObjectPose(e.body);
+  for (const MemoryEntry& e : memory_->entries()) {
+    if (e.total_observations == 0) continue;
+    auto [it, fresh] = min_confidence_.emplace(e.body, e.confidence);
+    if (!fresh) it->second = std::min(it->second, e.confidence);
+    if (memory_->lost(e.body)) lost_ever_.insert(e.body);
+  }
+  if (t + 1e-9 >= next_sample_) {
+    next_sample_ += 0.1;
+    perc_t_.push_back(t);
+    for (const MemoryEntry& e : memory_->entries()) perc_conf_[e.body].push_back(e.confidence);
+  }
+}
+
+json Runner::PerceptionJson() const {
+  json objects = json::object(), timeline{{"t", perc_t_}};
+  for (const MemoryEntry& e : memory_->entries()) {
+    const auto it = min_confidence_.find(e.body);
+    objects[e.name] = {{"observations", e.total_observations},
+                       {"confidence", e.confidence},
+                       {"min_confidence", it == min_confidence_.end() ? json(nullptr) : json(it->second)},
+                       {"lost", lost_ever_.count(e.body) > 0},
+                       {"saliency", memory_->saliency(e.body)},
+                       {"estimate_error_m", e.known() ? json((e.pose.translation() - world_->BodyPose(e.body).translation()).norm())
+                                                      : json(nullptr)}};
+    timeline[e.name] = perc_conf_.count(e.body) ? json(perc_conf_.at(e.body)) : json::array();
+  }
+  const sim::CameraOptions& c = camera_->options();
+  return {{"camera",
+           {{"body", o_.perception.camera_body},
+            {"horizontal_fov_deg", c.horizontal_fov_deg},
+            {"vertical_fov_deg", c.vertical_fov_deg},
+            {"rate_hz", c.rate},
+            {"position_sigma_m", c.position_sigma},
+            {"angle_sigma_deg", c.angle_sigma_deg},
+            {"seed", c.seed}}},
+          {"look_time_s", o_.perception.look_time},
+          {"attention", attention_},
+          {"linked", {model_.body(l1_).name, l2_ > 0 ? json(model_.body(l2_).name) : json(nullptr)}},
+          {"objects", objects},
+          {"timeline", timeline}};
+}
+
 void Runner::UpdateObjectsFromWorld() {
+  if (memory_) {
+    Perceive();
+    return;
+  }
   // Objects not held by the robot take their pose from physics (parents first).
   for (int b : model_.order()) {
     if (!model_.body(b).is_object || CarriedInModel(model_, b)) continue;
@@ -276,6 +374,26 @@ void Runner::Observe(const std::string& phase, const Eigen::VectorXd& q_cmd) {
 }
 
 void Runner::ApplyPerturbations() {
+  for (size_t k = 0; k < o_.occlusions.size(); ++k) {
+    const Occlusion& oc = o_.occlusions[k];
+    const int b = model_.BodyIndex(oc.object, "occluding object"), target = model_.BodyIndex(oc.target, "occluded object");
+    const double t = world_->time();
+    if (t + 1e-9 >= oc.from && t + 1e-9 < oc.to) {
+      if (!occlusion_home_.count(k)) occlusion_home_[k] = world_->BodyPose(b);
+      const Vec3 c = world_->BodyPose(model_.BodyIndex(o_.perception.camera_body, "camera body")).translation();
+      const Vec3 g = world_->BodyPose(target).translation() + Vec3(0, 0, 0.04);
+      // The centre of the object's first collision shape on the line.
+      Iso3 X = occlusion_home_[k];
+      const Vec3 centre = model_.body(b).collisions.empty() ? Vec3(Vec3::Zero()) : Vec3(model_.body(b).collisions[0].X_BG.translation());
+      X.translation() = c + 0.6 * (g - c) - X.linear() * centre;
+      world_->MoveObject(b, X);
+      reference_pose_[b] = X;
+    } else if (t + 1e-9 >= oc.to && occlusion_home_.count(k) && !occlusion_done_.count(k)) {
+      occlusion_done_.insert(k);
+      world_->MoveObject(b, occlusion_home_[k]);
+      reference_pose_[b] = occlusion_home_[k];
+    }
+  }
   for (size_t k = 0; k < o_.perturbations.size(); ++k) {
     const Perturbation& p = o_.perturbations[k];
     if (perturbed_[k] || world_->time() + 1e-9 < p.time) continue;
@@ -434,7 +552,7 @@ std::unique_ptr<Controller> Runner::ReachController(const ChartNode& n, std::fun
   ForwardKinematics(model_, at_q, q_meas_);  // the state the node starts from (measured or predicted)
   for (const auto& [object, carrier] : hands) {
     const Vec3 p = at_q.X_WB[carrier].translation();
-    const Iso3 X_WG = world_->BodyPose(object) * *model_.body(object).X_BGrasp;
+    const Iso3 X_WG = ObjectPose(object) * *model_.body(object).X_BGrasp;
     lift.emplace_back(p.x(), p.y(), std::max(p.z(), X_WG.translation().z() + o_.lift_height));
   }
   // The whole reach has its via-points at 0.35, 0.7 and 1 × reach_time; a node with a part of
@@ -447,14 +565,13 @@ std::unique_ptr<Controller> Runner::ReachController(const ChartNode& n, std::fun
   for (const std::string& v : n.via) times.push_back((at.at(v) - f0) * o_.reach_time * scale);
   const std::vector<std::string> via = n.via;
   const ExecuteOptions& o = o_;
-  sim::World* world = world_.get();
   const Model* model = &model_;
-  *targets = [hands, lift, via, pos, rot, &o, world, model] {
+  *targets = [this, hands, lift, via, pos, rot, &o, model] {
     const int per = 3 * (pos + rot);
     Eigen::MatrixXd t(per * static_cast<int>(hands.size()), via.size());
     for (size_t h = 0; h < hands.size(); ++h) {
       const auto& [object, carrier] = hands[h];
-      const Iso3 X_WG = world->BodyPose(object) * *model->body(object).X_BGrasp;
+      const Iso3 X_WG = ObjectPose(object) * *model->body(object).X_BGrasp;
       const Vec3 euler = EulerTask::FromRotation(X_WG.linear());
       for (size_t k = 0; k < via.size(); ++k) {
         Vec3 p = X_WG.translation();
@@ -517,7 +634,7 @@ void Runner::Predict(const ChartNode& from) {
       for (const std::string& o : n->objects) {
         if (n->via.back() != "grasp") break;  // a node that ends before the grasp frame
         const int b = Body(o), carrier = Carrier(b);
-        const Iso3 X_WG = world_->BodyPose(b) * *model_.body(b).X_BGrasp;
+        const Iso3 X_WG = ObjectPose(b) * *model_.body(b).X_BGrasp;
         reach_err = std::max(reach_err, (d.X_WB[carrier].translation() - X_WG.translation()).norm());
       }
     }
@@ -542,7 +659,16 @@ void Runner::Predict(const ChartNode& from) {
          {"joint_limit_margin", Finite(margin)},
          {"critical", critical.empty() ? json(nullptr) : json(critical)}};
   if (hooks_.on_request) {
-    const json extra = hooks_.on_request(q, world_->time());
+    // The request as the controller knows the scene: the memory's estimates of the objects.
+    MovementRequest perceived = s_.request;
+    if (memory_)
+      for (SceneObject& so : perceived.scene.objects) {
+        const int b = model_.BodyIndex(so.name);
+        if (so.parent != "world" || !model_.body(b).is_object || furniture_.count(b)) continue;
+        const MemoryEntry& me = memory_->entry(b);
+        if (me.known() && !me.carried) so.X_PO = ObjectPose(b);  // position and heading
+      }
+    const json extra = hooks_.on_request(perceived, q, world_->time());
     for (auto it = extra.begin(); it != extra.end(); ++it) e[it.key()] = *it;
   }
   request_sent_ = true;
@@ -934,7 +1060,7 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
     throw InputError("execute: control_dt must be a multiple of the physics step and at most 0.01 s (100 Hz), got " +
                      std::to_string(o_.control_dt));
   opt::MovementProblem& problem = *s_.problem;
-  if (!hooks_.imitation &&
+  if (!hooks_.imitation && !look_only_ &&
       (vias.rows() != problem.via_point_dim() || vias.cols() != problem.num_via_points() || !vias.allFinite()))
     throw InputError("execute: expected finite via-points of " + std::to_string(problem.via_point_dim()) + " x " +
                      std::to_string(problem.num_via_points()) + ", got " + std::to_string(vias.rows()) + " x " +
@@ -989,8 +1115,54 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
   world_->SetTargets(q_cmd_);
   Observe("start", q_cmd_);
 
+  // Perception: look before the chart starts; the tutor's shakes; attention from the memory.
+  if (o_.perception.enabled) {
+    const PerceptionOptions& po = o_.perception;
+    if (!(po.look_time >= 0.0) || !std::isfinite(po.look_time)) throw InputError("perception: look_time: expected a time >= 0 s");
+    camera_ = std::make_unique<sim::HeadCamera>(model_, model_.BodyIndex(po.camera_body, "camera body"), po.camera);
+    memory_ = std::make_unique<ObjectMemory>(model_, po.memory);
+    for (int b : world_->objects()) scene_pose_[b] = world_->BodyPose(b);
+    for (const SceneObject& so : r.scene.objects)
+      if (so.role == SceneRole::kTable) furniture_.insert(model_.BodyIndex(so.name));
+    json excited = json::array();
+    for (const auto& [name, amount] : po.excite) {
+      const int b = model_.BodyIndex(name, "object the tutor shakes");
+      if (!model_.body(b).is_object) throw InputError("--tutor-shake: \"" + name + "\" is not an object of the scene");
+      memory_->Excite(b, amount, 0.0);
+      excited.push_back(name);
+      Event({{"type", "tutor_shake"}, {"object", name}, {"saliency_added", amount}});
+    }
+    Perceive();
+    // The look: the head pans once to each side and back (scan_amplitude · sin(2π t / look_time)
+    // about its start), so objects beside the camera's field of view are seen too.
+    const int pan = po.scan_joint.empty() ? -1 : model_.FindCoordinate(po.scan_joint);
+    const double pan0 = pan >= 0 ? q_cmd_[pan] : 0.0;
+    while (world_->time() + 1e-9 < po.look_time) {
+      if (pan >= 0) {
+        const double t = world_->time() + o_.control_dt;
+        q_cmd_[pan] = std::clamp(pan0 + po.scan_amplitude * std::sin(2 * M_PI * std::min(1.0, t / po.look_time)),
+                                 model_.coordinate(pan).lower, model_.coordinate(pan).upper);
+      }
+      HoldStep("look");
+    }
+    if (pan >= 0) q_cmd_[pan] = pan0;
+    if (world_->time() > 1e-9) phases_.push_back({"look", 0.0, world_->time()});
+    LinkedObjects attention(2, 0.1, 0.05);  // the movement layer's attention rules
+    attention.Update(model_, memory_->Saliency(model_.num_bodies()));
+    const int a1 = attention.body(0), a2 = attention.body(1);
+    auto nm = [&](int b) { return b > 0 ? json(model_.body(b).name) : json(nullptr); };
+    json sal = json::object();
+    for (const MemoryEntry& e : memory_->entries()) sal[e.name] = memory_->saliency(e.body);
+    attention_ = {{"L1", nm(a1)}, {"L2", nm(a2)}, {"saliency", sal}, {"excited", excited}};
+    Event({{"type", "attention"}, {"L1", nm(a1)}, {"L2", nm(a2)}, {"saliency", sal}});
+    if (look_only_) return attention_;
+    if (a1 != l1_ || a2 != l2_)
+      Abort("the memory's attention binds L1 " + nm(a1).dump() + ", L2 " + nm(a2).dump() + " but the request binds " +
+            model_.body(l1_).name + ", " + (l2_ > 0 ? model_.body(l2_).name : std::string("none")));
+  }
+
   // Run the chart.
-  Enter(chart_.initial);
+  if (!finished_) Enter(chart_.initial);
   int instant = 0;  // transitions without a control step in between
   while (!finished_) {
     if (world_->time() > o_.max_sim_time) {
@@ -1108,6 +1280,7 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
                {"tilt_deg", tilt},
                {"min_clearance_m", Finite(min_clearance_)},
                {"unplanned_contacts", unplanned},
+               {"perception", memory_ ? PerceptionJson() : json(nullptr)},
                {"max_tracking_error_rad", max_tracking_},
                {"controller", {{"steps", controller_steps_},
                                {"clamped_steps", clamped_steps_},
@@ -1203,6 +1376,24 @@ std::string DefaultChartName(const MovementRequest& request) { return ChartNameO
 json ExecuteChart(const MovementRequest& request, const StateChart& chart, const Eigen::MatrixXd& via_points,
                   const ExecuteOptions& options, const ChartHooks& hooks, json* record) {
   auto session = BuildSession(request);
+  if (options.perception.enabled) {
+    // The look (deterministic: the same world, camera seed and shakes as the run below) binds
+    // the linked objects from the memory; a different binding than the request's rebinds it.
+    json look;
+    {
+      auto probe = BuildSession(request);
+      Runner looker(*probe, options, nullptr, chart, ChartHooks{}, true);
+      look = looker.Run(via_points);
+    }
+    const std::string l1 = session->model->body(session->links->body(0)).name;
+    const std::string l2 = session->links->body(1) > 0 ? session->model->body(session->links->body(1)).name : "";
+    if (look["L1"] != json(l1) || (look["L2"].is_string() ? look["L2"].get<std::string>() : "") != l2) {
+      MovementRequest rebound = request;
+      for (SceneObject& so : rebound.scene.objects)
+        if (look["saliency"].contains(so.name)) so.saliency = look["saliency"][so.name].get<double>();
+      session = BuildSession(rebound);
+    }
+  }
   Runner runner(*session, options, record, chart, hooks);
   return runner.Run(via_points);
 }

@@ -71,8 +71,10 @@
 ///               {"t", "type": "grasp" | "release", "object", "hand"}],
 ///    "phases": [{"name", "start", "end"}], "outcome": {... as above}}
 /// Frames are written every control step; poses in metres and unit quaternions.
+#include "model/object_memory.h"
 #include "service/chart.h"
 #include "service/movement_request.h"
+#include "sim/perception.h"
 #include "sim/world.h"
 
 #include <nlohmann/json.hpp>
@@ -90,6 +92,50 @@ struct Perturbation {
   double time = 0.0;
   std::string object;
   Vec3 offset = Vec3::Zero();
+};
+
+/// An experimenter's occlusion (tests of perception): from `from` to `to` (s) `object` is held in
+/// the air (re-placed every control step) with the centre of its first collision shape at 60 %
+/// of the way from the camera body to the middle of `target` (4 cm above its frame); at `to` it goes back where it was at `from`.
+struct Occlusion {
+  std::string object, target;
+  double from = 0.0, to = 0.0;
+};
+
+/// Perception (issue 15; off by default, on in `motif experiment`). When enabled the controller
+/// does not read the objects' poses from the simulator: a sim::HeadCamera on `camera_body`
+/// observes the Bullet world (sim/perception.h; field of view, ray-test occlusion, seeded noise,
+/// its rate) and an ObjectMemory (model/object_memory.h) keeps the estimates. Every control
+/// step: the memory advances, takes the camera's observations, and takes the pose of every
+/// object the robot holds from the body schema (ObjectMemory::Carry: the model's forward
+/// kinematics at the measured joints); the estimates of the other known objects are written
+/// into the model (ObjectMemory::WriteTo; an object standing in the world by the estimate's
+/// position and heading only: objects stand upright on the table, and the estimate's tilt noise
+/// would otherwise enter the body schema at a grasp; the table itself, role "table", is
+/// furniture known from the scene, not perceived), which the tasks, the reach targets, the prediction
+/// and the request to the optimiser (ChartHooks::on_request's `perceived` request: scene
+/// object poses = the estimates' positions and headings) use. Before the chart starts the robot
+/// stands for `look_time`, looking, its head panning once to each side and back; the tutor's shakes (`excite`: object, saliency added,
+/// at t = 0) raise an object's event saliency; then the linked objects are bound from the
+/// memory's saliency by the attention rules (LinkedObjects(2, 0.1, 0.05), as the movement
+/// layer's): if that differs from the request's binding, ExecuteChart rebinds the request (its
+/// scene saliency := the memory's) and runs it. Physics and the outcome's measurements
+/// (placement, tilt, clearance, reach error) stay ground truth.
+/// Outcome: "perception": {"camera", "linked": [L1, L2 names], "excited": [..], "look_time_s",
+/// "objects": {name: {"observations", "confidence" (final), "min_confidence" (smallest after the
+/// first observation), "lost" (ever below lost_confidence after being seen), "estimate_error_m"
+/// (final |estimate − truth|)}}, "timeline": {"t": [..], name: [confidence ..]} (10 Hz)}.
+struct PerceptionOptions {
+  bool enabled = false;
+  std::string camera_body = "head_camera";
+  sim::CameraOptions camera;
+  ObjectMemoryOptions memory;
+  double look_time = 1.0;  ///< s
+  /// During the look the robot pans this joint (if the robot has it; empty: none) once to each
+  /// side and back: scan_amplitude · sin(2π t / look_time) about its start value (rad).
+  std::string scan_joint = "head_pan";
+  double scan_amplitude = 0.6;
+  std::vector<std::pair<std::string, double>> excite;
 };
 
 struct ExecuteOptions {
@@ -120,6 +166,8 @@ struct ExecuteOptions {
   /// ends failed, saying why.
   bool confirm_critical = true;
   double max_sim_time = 120.0;       ///< s: a chart that has not ended by then is aborted
+  PerceptionOptions perception;
+  std::vector<Occlusion> occlusions;
 };
 
 /// What the imitation node does when it starts, and every control step while it holds.
@@ -144,8 +192,10 @@ struct StepInfo {
 struct ChartHooks {
   /// The imitation node's request is due (its "optimise_on_entering" node was entered):
   /// `q_predicted` is the start state predicted by the kinematic rollout of the preparatory
-  /// nodes. The returned JSON is merged into the prediction event.
-  std::function<nlohmann::json(const Eigen::VectorXd& q_predicted, double t)> on_request;
+  /// nodes; `perceived` the request as the controller knows the scene (with perception: the
+  /// object memory's estimates and binding; otherwise the request itself). The returned JSON
+  /// is merged into the prediction event.
+  std::function<nlohmann::json(const MovementRequest& perceived, const Eigen::VectorXd& q_predicted, double t)> on_request;
   /// The imitation node's choice (default: execute the via-points given to ExecuteChart).
   std::function<ImitationChoice(double t)> imitation;
   /// True once the optimised answer has arrived (fires the "answer" event once).

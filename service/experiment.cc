@@ -236,8 +236,8 @@ json RunChart(const ExperimentOptions& o, const StateChart& chart, const Movemen
   Clock::time_point run_start = Clock::now();
 
   ChartHooks hooks;
-  hooks.on_request = [&](const Eigen::VectorXd& q, double) -> json {
-    MovementRequest rq = request;
+  hooks.on_request = [&](const MovementRequest& perceived, const Eigen::VectorXd& q, double) -> json {
+    MovementRequest rq = perceived;  // the memory's estimates and binding (with perception)
     rq.have_q0 = true;
     rq.q0.clear();
     for (int i = 0; i < session->model->nq(); ++i) rq.q0[session->model->coordinate(i).name] = q[i];
@@ -334,6 +334,9 @@ json RunChart(const ExperimentOptions& o, const StateChart& chart, const Movemen
 
   ExecuteOptions eo;
   eo.confirm_critical = o.yes;
+  eo.perception.enabled = o.perception || !o.tutor_shake.empty();
+  for (const std::string& s : o.tutor_shake) eo.perception.excite.emplace_back(s, 1.0);
+  eo.perturbations = o.perturbations;
   json record;
   if (tty) std::printf("%s: executing the chart \"%s\" in Bullet (%.3gx real time) ...\n", o.name.c_str(), chart.name.c_str(), o.speed), std::fflush(stdout);
   run_start = Clock::now();
@@ -359,6 +362,9 @@ json RunChart(const ExperimentOptions& o, const StateChart& chart, const Movemen
               {"events", events},
               {"sim_time_s", outcome["sim_time_s"]},
               {"wall_time_s", Since(t_start)}};
+  // With perception: what the camera and the memory gave, beside the report (whose fields are
+  // issue 14's).
+  if (!outcome["perception"].is_null()) std::ofstream(dir / "perception.json") << outcome["perception"].dump(1) << "\n";
   record["outcome"] = outcome;
   {
     std::ofstream f(dir / "report.json");

@@ -9,7 +9,12 @@
 ///   3. an optimisation server: a `motif serve` child process started for the run on a DDS
 ///      domain of 220-229 (220 + pid mod 10; stopped with SIGTERM at the end), or the existing
 ///      one(s) on `domain`;
-///   4. the controller executes the state chart (service/chart.h; the shipped chart of the hand,
+///   4. with perception (`--perception`, or `--tutor-shake`) the robot first looks for
+///      1 s, panning its head: the head camera and the object memory (execute.h PerceptionOptions) give the
+///      object poses the controller and the optimisation request use, and the linked objects
+///      are bound from the memory's saliency (`--tutor-shake OBJECT` raises OBJECT's by 1, so it
+///      becomes L1 by the attention rules);
+///   5. the controller executes the state chart (service/chart.h; the shipped chart of the hand,
 ///      or "bimanual") in Bullet, paced against the wall clock (`speed` simulated seconds per
 ///      second, like a robot's controller; 0: as fast as it can). When the imitation node's
 ///      "optimise_on_entering" node (the reach) is entered, the kinematic rollout of the
@@ -62,6 +67,12 @@ struct ExperimentOptions {
   bool yes = false;            ///< confirm critical predictions
   double speed = 1.0;          ///< simulated s per wall s (0: as fast as possible)
   bool progress = false;       ///< a progress line on a terminal
+  /// Perception (execute.h PerceptionOptions; `--perception`, implied by `--tutor-shake`):
+  /// object poses and the linked objects from the head camera and the object memory, not the
+  /// simulator's ground truth. Off by default: with it rotate fails (see the report of issue 15).
+  bool perception = false;
+  std::vector<std::string> tutor_shake;  ///< objects the tutor shakes (saliency +1 each, at t = 0)
+  std::vector<Perturbation> perturbations;  ///< the experimenter's pushes (execute.h)
   int sweep = 0;               ///< > 0: RunSweep's number of scene variations
   long long seed = 1;          ///< RunSweep's seed
   /// Called for every chart event and after every control step (the controller node publishes).

@@ -47,6 +47,11 @@ Runner Setup(CLI::App& app) {
                  "run N seeded variations of the scene (placements, obstacle yaw and size, start posture; the ranges "
                  "of bench-gen) with one server: DIR/sweep.csv, DIR/summary.md");
   app.add_option("--seed", o->seed, "seed of the sweep's variations (default 1)");
+  app.add_option("--tutor-shake", o->tutor_shake,
+                 "the tutor shakes OBJECT before the movement (its saliency rises: it becomes L1 by the attention rules)");
+  app.add_flag("--perception", o->perception,
+               "object poses and linked objects from the head camera and the object memory (look 1 s, head scan) "
+               "instead of the simulator's ground truth (implied by --tutor-shake)");
   app.footer(
       "Demonstrations -> learnt primitive -> motif serve -> the controller runs the state chart in Bullet; the\n"
       "imitation's optimisation is requested over DDS when the reach starts. Exit status: 0 success, 1 failed,\n"

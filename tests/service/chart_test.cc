@@ -141,7 +141,7 @@ TEST(ChartExecution, CriticalPredictionNeedsConfirmation) {
     ChartHooks hooks;
     double requested_at = -1.0;
     Eigen::VectorXd predicted;
-    hooks.on_request = [&](const Eigen::VectorXd& q, double t) {
+    hooks.on_request = [&](const MovementRequest&, const Eigen::VectorXd& q, double t) {
       requested_at = t;
       predicted = q;
       return json{{"seen", true}};

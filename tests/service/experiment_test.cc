@@ -359,5 +359,31 @@ TEST_F(ExperimentTest, SweepOfTenStackObstacleVariations) {
   EXPECT_NE(text.find("success fraction"), std::string::npos) << text;
 }
 
+// Perception (the default): the tutor shakes the blue cup (saliency 0.7 < the red cup's 0.9);
+// the memory's attention binds it as L1, and it is the one moved onto the red cup.
+TEST_F(ExperimentTest, TutorShakeMakesTheShakenCupL1) {
+  StartServer("shake", 1);
+  {
+    dds::Client client(ClientOn(domain_));
+    ASSERT_EQ(client.WaitForServers(1, 20.0), 1);
+  }
+  const Run run = StartExperiment("shake", {"stack", "--tutor-shake", "cup_blue", "--speed", "0", "--domain",
+                                            std::to_string(domain_)});
+  const json r = Finish(run, 0);
+  ASSERT_FALSE(r.empty());
+  EXPECT_TRUE(r["success"].get<bool>());
+  const json p = ReadJson(run.out + "/perception.json");
+  EXPECT_EQ(p["attention"]["L1"], "cup_blue");
+  EXPECT_EQ(p["attention"]["L2"], "cup_red");
+  EXPECT_EQ(p["attention"]["excited"], json({"cup_blue"}));
+  const json& blue = r["final_poses"]["cup_blue"]["xyz"];
+  const json& red = r["final_poses"]["cup_red"]["xyz"];
+  EXPECT_NEAR(red[0].get<double>(), 0.42, 0.01);
+  EXPECT_NEAR(red[1].get<double>(), 0.22, 0.01);
+  EXPECT_LT(std::hypot(blue[0].get<double>() - red[0].get<double>(), blue[1].get<double>() - red[1].get<double>()), 0.01);
+  EXPECT_GT(blue[2].get<double>(), red[2].get<double>() + 0.01);
+  EXPECT_GE(EventIndex(r, "grasp_closed", "object", "cup_blue"), 0);
+}
+
 }  // namespace
 }  // namespace motif::test

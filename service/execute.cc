@@ -758,8 +758,14 @@ void Runner::StartImitation(const ImitationChoice& choice) {
   const bool l2_task = l2_holder_ > 0 && o_.l2_lift >= 0 && active_.node->HasTask("l2_height");
   if (l2_task) {
     std::vector<std::shared_ptr<const Task>> tasks = c.tasks();
-    tasks.push_back(std::make_shared<PositionTask>("l2_height", BodyRef::Of(l2_), BodyRef::World(), BodyRef::World(), "z"));
-    c.SetTasks(tasks);
+    // The movement layer's plan has this task already (movement.h, 4.); its height target is
+    // set again here from the measured pose.
+    bool planned = false;
+    for (const auto& t : tasks) planned |= t->name() == "l2_height";
+    if (!planned) {
+      tasks.push_back(std::make_shared<PositionTask>("l2_height", BodyRef::Of(l2_), BodyRef::World(), BodyRef::World(), "z"));
+      c.SetTasks(tasks);
+    }
     l2_height_ = world_->BodyPose(l2_).translation().z() + o_.l2_lift;
   }
   c.Reset(q_meas_, world_->JointVelocities());

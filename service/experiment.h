@@ -9,7 +9,12 @@
 ///   3. an optimisation server: a `motif serve` child process started for the run on a DDS
 ///      domain of 220-229 (220 + pid mod 10; stopped with SIGTERM at the end), or the existing
 ///      one(s) on `domain`;
-///   4. the controller executes the state chart (service/chart.h; the shipped chart of the hand,
+///   4. with perception (`--perception`, or `--tutor-shake`) the robot first looks for
+///      1 s, panning its head: the head camera and the object memory (execute.h PerceptionOptions) give the
+///      object poses the controller and the optimisation request use, and the linked objects
+///      are bound from the memory's saliency (`--tutor-shake OBJECT` raises OBJECT's by 1, so it
+///      becomes L1 by the attention rules);
+///   5. the controller executes the state chart (service/chart.h; the shipped chart of the hand,
 ///      or "bimanual") in Bullet, paced against the wall clock (`speed` simulated seconds per
 ///      second, like a robot's controller; 0: as fast as it can). When the imitation node's
 ///      "optimise_on_entering" node (the reach) is entered, the kinematic rollout of the
@@ -62,6 +67,14 @@ struct ExperimentOptions {
   bool yes = false;            ///< confirm critical predictions
   double speed = 1.0;          ///< simulated s per wall s (0: as fast as possible)
   bool progress = false;       ///< a progress line on a terminal
+  /// Perception (execute.h PerceptionOptions; `--perception`, implied by `--tutor-shake`):
+  /// object poses and the linked objects from the head camera and the object memory, not the
+  /// simulator's ground truth. Off by default: with it rotate fails (see the report of issue 15).
+  bool perception = false;
+  std::vector<std::string> tutor_shake;  ///< objects the tutor shakes (saliency +1 each, at t = 0)
+  std::vector<Perturbation> perturbations;  ///< the experimenter's pushes (execute.h)
+  int sweep = 0;               ///< > 0: RunSweep's number of scene variations
+  long long seed = 1;          ///< RunSweep's seed
   /// Called for every chart event and after every control step (the controller node publishes).
   std::function<void(const nlohmann::json&)> on_event;
   std::function<void(const StepInfo&)> on_step;
@@ -75,5 +88,26 @@ std::string ExperimentRequestPath(const std::string& name);
 /// Runs one experiment and writes DIR/report.json and the files beside it; returns the
 /// report. InputError for bad options (unknown experiment, hand, files; a malformed chart).
 nlohmann::json RunExperiment(const ExperimentOptions& options);
+
+/// `motif experiment NAME --sweep N --seed S --out DIR`: N seeded variations of the
+/// experiment's scene, each run end to end (steps 2-4 above) with the primitive learnt once and
+/// one optimisation server for the whole sweep (started for it, or the one(s) on `domain`).
+/// Variation i draws from std::mt19937(S·1000003 + i) exactly as `motif bench-gen` does
+/// (service/batch/generate.h, its default ranges): L1, L2 and the other objects x, y ± 0.04 m;
+/// obstacles x, y ± 0.03 m, yaw ± 0.35 rad, horizontal size and height × [0.8, 1.2] each; every
+/// revolute joint of the start posture ± 0.1 rad (clipped into its limits). A draw whose objects
+/// overlap or whose request cannot be built (e.g. the preparatory reach does not reach) is
+/// redrawn, up to 50 times.
+/// Writes DIR/run_<iii>/{scene.json, report.json}, DIR/sweep.csv (one row per run: run, seed,
+/// attempts, success, placement_error_m, tilt_deg, min_clearance_m, imitation_error,
+/// optimisation_time_s, stall_s, source, sim_time_s, wall_time_s, message), DIR/sweep.json (the
+/// draws), DIR/sweep.svg (placement error and clearance per run) and DIR/summary.md; returns
+/// the summary {"experiment", "runs", "successes", "success_fraction",
+/// "median_placement_error_m" (over the runs with a measured placement),
+/// "min_clearance_m" (smallest over the runs; null: no obstacle), "wall_time_s" (whole sweep),
+/// "median_run_wall_time_s"}. A progress bar on a terminal only.
+nlohmann::json RunSweep(const ExperimentOptions& options);
+/// The summary of RunSweep as the lines printed on stdout (and in summary.md).
+std::string SweepSummaryText(const nlohmann::json& summary);
 
 }  // namespace motif

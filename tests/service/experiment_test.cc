@@ -339,5 +339,72 @@ TEST_F(ExperimentTest, MalformedChartIsRejectedNamingTheNode) {
   }
 }
 
+// The generalisation sweep (--sweep): 10 seeded variations of stack-obstacle (placements,
+// obstacle yaw and size, start posture), unpaced, one server of the test's for the whole sweep.
+// Its success fraction is printed; at least 9 of 10 succeed; sweep.csv has a row per run.
+TEST_F(ExperimentTest, SweepOfTenStackObstacleVariations) {
+  StartServer("sweep", 1);
+  {
+    dds::Client client(ClientOn(domain_));
+    ASSERT_EQ(client.WaitForServers(1, 20.0), 1);
+  }
+  const std::string out = (dir_ / "sweep").string(), log = (dir_ / "sweep.txt").string();
+  const int rc = Wait(Start({MOTIF_EXE, "experiment", "stack-obstacle", "--sweep", "10", "--seed", "1", "--speed", "0",
+                             "--domain", std::to_string(domain_), "--out", out},
+                            log, log),
+                      300.0);
+  std::ifstream in(log);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::printf("%s", text.c_str());
+  EXPECT_TRUE(rc == 0 || rc == 1) << text;
+  ASSERT_TRUE(std::filesystem::exists(out + "/sweep.csv")) << text;
+  EXPECT_TRUE(std::filesystem::exists(out + "/summary.md"));
+  EXPECT_TRUE(std::filesystem::exists(out + "/sweep.svg"));
+  std::ifstream csv(out + "/sweep.csv");
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line.rfind("run,seed,attempts,success,placement_error_m", 0), 0u) << line;
+  int rows = 0, ok = 0;
+  while (std::getline(csv, line)) {
+    ++rows;
+    // run,seed,attempts,success,...
+    std::size_t c = 0;
+    for (int k = 0; k < 3; ++k) c = line.find(',', c) + 1;
+    ok += line.compare(c, 2, "1,") == 0;
+  }
+  EXPECT_EQ(rows, 10);
+  const json summary = ReadJson(out + "/sweep.json")["summary"];
+  EXPECT_EQ(summary["successes"].get<int>(), ok);
+  std::printf("stack-obstacle sweep: success fraction %.2f (%d of %d)\n", summary["success_fraction"].get<double>(), ok, rows);
+  EXPECT_GE(ok, 9) << text;
+  EXPECT_NE(text.find("success fraction"), std::string::npos) << text;
+}
+
+// Perception (the default): the tutor shakes the blue cup (saliency 0.7 < the red cup's 0.9);
+// the memory's attention binds it as L1, and it is the one moved onto the red cup.
+TEST_F(ExperimentTest, TutorShakeMakesTheShakenCupL1) {
+  StartServer("shake", 1);
+  {
+    dds::Client client(ClientOn(domain_));
+    ASSERT_EQ(client.WaitForServers(1, 20.0), 1);
+  }
+  const Run run = StartExperiment("shake", {"stack", "--tutor-shake", "cup_blue", "--speed", "0", "--domain",
+                                            std::to_string(domain_)});
+  const json r = Finish(run, 0);
+  ASSERT_FALSE(r.empty());
+  EXPECT_TRUE(r["success"].get<bool>());
+  const json p = ReadJson(run.out + "/perception.json");
+  EXPECT_EQ(p["attention"]["L1"], "cup_blue");
+  EXPECT_EQ(p["attention"]["L2"], "cup_red");
+  EXPECT_EQ(p["attention"]["excited"], json({"cup_blue"}));
+  const json& blue = r["final_poses"]["cup_blue"]["xyz"];
+  const json& red = r["final_poses"]["cup_red"]["xyz"];
+  EXPECT_NEAR(red[0].get<double>(), 0.42, 0.01);
+  EXPECT_NEAR(red[1].get<double>(), 0.22, 0.01);
+  EXPECT_LT(std::hypot(blue[0].get<double>() - red[0].get<double>(), blue[1].get<double>() - red[1].get<double>()), 0.01);
+  EXPECT_GT(blue[2].get<double>(), red[2].get<double>() + 0.01);
+  EXPECT_GE(EventIndex(r, "grasp_closed", "object", "cup_blue"), 0);
+}
+
 }  // namespace
 }  // namespace motif::test

@@ -74,7 +74,8 @@ TEST(HeadCamera, AnObjectBetweenHeadAndTargetOccludesItAndIsNamed) {
   HeadCamera cam(s.model, s.model.FindBody("head_camera"));
   const int red = s.model.FindBody("cup_red"), blue = s.model.FindBody("cup_blue");
   Occlude(world, cam, blue, red);
-  const Visibility& v = Find(cam.Look(world), blue);
+  const std::vector<Visibility> seen = cam.Look(world);  // kept: Find returns a reference into it
+  const Visibility& v = Find(seen, blue);
   EXPECT_GT(v.in_view, 0);
   EXPECT_FALSE(v.seen) << v.visible << "/" << v.in_view;
   EXPECT_EQ(v.occluder, red);

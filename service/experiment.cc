@@ -392,22 +392,36 @@ std::string ExperimentRequestPath(const std::string& name) {
   throw InputError("unknown experiment \"" + name + "\" (expected stack, stack-obstacle, rotate or bimanual)");
 }
 
-json RunExperiment(const ExperimentOptions& o) {
-  const auto t_start = Clock::now();
-  const auto def = std::find_if(Definitions().begin(), Definitions().end(), [&](const Definition& d) { return d.name == o.name; });
-  if (def == Definitions().end() && o.request.empty())
+namespace {
+
+// The checks a single run and a sweep share, then --out created and the chart loaded (validated
+// before anything runs). `def` is the named experiment, or nullptr for one given by --request.
+struct Prepared {
+  const Definition* def;
+  fs::path dir;
+  StateChart chart;
+};
+
+Prepared Prepare(const ExperimentOptions& o) {
+  const auto it = std::find_if(Definitions().begin(), Definitions().end(), [&](const Definition& d) { return d.name == o.name; });
+  if (it == Definitions().end() && o.request.empty())
     throw InputError("experiment: unknown experiment \"" + o.name + "\" (expected stack, stack-obstacle, rotate or bimanual)");
   if (o.hand != "left" && o.hand != "right") throw InputError("--hand: expected left or right, got \"" + o.hand + "\"");
   if (o.name == "bimanual" && o.hand != "left")
     throw InputError("--hand: the bimanual experiment holds L2 in the right hand and L1 in the left (--hand left)");
   if (!(o.speed >= 0.0) || !std::isfinite(o.speed)) throw InputError("--speed: expected a number >= 0");
-  const fs::path dir = o.out;
   std::error_code ec;
-  fs::create_directories(dir, ec);
+  fs::create_directories(o.out, ec);
   if (ec) throw InputError("--out: cannot create '" + o.out + "': " + ec.message());
+  return {it == Definitions().end() ? nullptr : &*it, fs::path(o.out),
+          LoadChart(o.chart.empty() ? ShippedChartPath(o.name == "bimanual" ? "bimanual" : o.hand) : o.chart)};
+}
 
-  // The chart (validated before anything runs).
-  const StateChart chart = LoadChart(o.chart.empty() ? ShippedChartPath(o.name == "bimanual" ? "bimanual" : o.hand) : o.chart);
+}  // namespace
+
+json RunExperiment(const ExperimentOptions& o) {
+  const auto t_start = Clock::now();
+  const auto [def, dir, chart] = Prepare(o);
 
   // 1-2. Demonstrations → primitive → request (or a given request with its primitive).
   const bool tty = o.progress && isatty(fileno(stdout));
@@ -499,18 +513,7 @@ json RunSweep(const ExperimentOptions& o) {
   const auto t_start = Clock::now();
   if (o.sweep < 1 || o.sweep > 10000) throw InputError("--sweep: expected 1 ... 10000 variations, got " + std::to_string(o.sweep));
   if (!o.request.empty()) throw InputError("--sweep: runs the experiment's own request (not with --request)");
-  const auto def = std::find_if(Definitions().begin(), Definitions().end(), [&](const Definition& d) { return d.name == o.name; });
-  if (def == Definitions().end())
-    throw InputError("experiment: unknown experiment \"" + o.name + "\" (expected stack, stack-obstacle, rotate or bimanual)");
-  if (o.hand != "left" && o.hand != "right") throw InputError("--hand: expected left or right, got \"" + o.hand + "\"");
-  if (o.name == "bimanual" && o.hand != "left")
-    throw InputError("--hand: the bimanual experiment holds L2 in the right hand and L1 in the left (--hand left)");
-  if (!(o.speed >= 0.0) || !std::isfinite(o.speed)) throw InputError("--speed: expected a number >= 0");
-  const fs::path dir = o.out;
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw InputError("--out: cannot create '" + o.out + "': " + ec.message());
-  const StateChart chart = LoadChart(o.chart.empty() ? ShippedChartPath(o.name == "bimanual" ? "bimanual" : o.hand) : o.chart);
+  const auto [def, dir, chart] = Prepare(o);  // --request is refused above: def is set
 
   // The primitive, learnt once; the base request and its scene's JSON.
   const bool tty = o.progress && isatty(fileno(stdout));

@@ -13,6 +13,7 @@
 #include "model/object_memory.h"
 #include "model/scene.h"
 #include "sim/world.h"
+#include "tests/support/humanoid_scene.h"
 
 #include <gtest/gtest.h>
 
@@ -21,18 +22,6 @@
 namespace motif::sim {
 namespace {
 
-struct Scenario {
-  Model model;
-  Scene scene;
-  Eigen::VectorXd q0;
-};
-
-Scenario Load(const std::string& scene_name = "stack_left.json") {
-  Scenario s{LoadUrdf(DefaultRobotPath()), LoadScene(SceneDirectory() + "/" + scene_name), {}};
-  AddScene(s.model, s.scene);
-  s.q0 = SceneStartConfiguration(s.model, s.scene);
-  return s;
-}
 
 const Visibility& Find(const std::vector<Visibility>& v, int body) {
   for (const Visibility& x : v)
@@ -50,7 +39,7 @@ void Occlude(World& world, const HeadCamera& cam, int target, int occluder) {
 }
 
 TEST(HeadCamera, SeesTheCupsOnTheTableAndNotWhatIsBehindIt) {
-  Scenario s = Load();
+  test::HumanoidScene s = test::LoadHumanoidScene();
   World world(s.model, s.scene, s.q0);
   HeadCamera cam(s.model, s.model.FindBody("head_camera"));
   const int red = s.model.FindBody("cup_red"), blue = s.model.FindBody("cup_blue");
@@ -69,7 +58,7 @@ TEST(HeadCamera, SeesTheCupsOnTheTableAndNotWhatIsBehindIt) {
 }
 
 TEST(HeadCamera, AnObjectBetweenHeadAndTargetOccludesItAndIsNamed) {
-  Scenario s = Load();
+  test::HumanoidScene s = test::LoadHumanoidScene();
   World world(s.model, s.scene, s.q0);
   HeadCamera cam(s.model, s.model.FindBody("head_camera"));
   const int red = s.model.FindBody("cup_red"), blue = s.model.FindBody("cup_blue");
@@ -83,7 +72,7 @@ TEST(HeadCamera, AnObjectBetweenHeadAndTargetOccludesItAndIsNamed) {
 }
 
 TEST(HeadCamera, NoiseIsSeededWithTheDocumentedSpreadAtTheDocumentedRate) {
-  Scenario s = Load();
+  test::HumanoidScene s = test::LoadHumanoidScene();
   World world(s.model, s.scene, s.q0);
   const int blue = s.model.FindBody("cup_blue");
   CameraOptions o;
@@ -128,7 +117,7 @@ TEST(HeadCamera, NoiseIsSeededWithTheDocumentedSpreadAtTheDocumentedRate) {
 }
 
 TEST(ObjectMemory, OccludedTargetLosesConfidenceNotItsPlaceAndRecoversWhenSeenAgain) {
-  Scenario s = Load();
+  test::HumanoidScene s = test::LoadHumanoidScene();
   World world(s.model, s.scene, s.q0);
   HeadCamera cam(s.model, s.model.FindBody("head_camera"));
   ObjectMemory memory(s.model);
@@ -171,7 +160,7 @@ TEST(ObjectMemory, OccludedTargetLosesConfidenceNotItsPlaceAndRecoversWhenSeenAg
 }
 
 TEST(ObjectMemory, FrozenLocationsIgnoreObservationsAndAMovedObjectRestartsTheFilter) {
-  Scenario s = Load();
+  test::HumanoidScene s = test::LoadHumanoidScene();
   ObjectMemory memory(s.model);
   const int blue = s.model.FindBody("cup_blue");
   Iso3 X = Iso3::Identity();
@@ -199,7 +188,7 @@ TEST(ObjectMemory, FrozenLocationsIgnoreObservationsAndAMovedObjectRestartsTheFi
 }
 
 TEST(ObjectMemory, AShakenObjectBecomesL1) {
-  Scenario s = Load();
+  test::HumanoidScene s = test::LoadHumanoidScene();
   ObjectMemory memory(s.model);
   const int red = s.model.FindBody("cup_red"), blue = s.model.FindBody("cup_blue"),
             ball = s.model.FindBody("ball_green");
@@ -222,7 +211,7 @@ TEST(ObjectMemory, AShakenObjectBecomesL1) {
 }
 
 TEST(Perception, BadInputIsNamed) {
-  Scenario s = Load();
+  test::HumanoidScene s = test::LoadHumanoidScene();
   auto message = [](auto&& f) {
     try {
       f();

@@ -7,6 +7,7 @@
 #include "model/error.h"
 #include "model/kinematics.h"
 #include "model/scene.h"
+#include "tests/support/humanoid_scene.h"
 
 #include <gtest/gtest.h>
 
@@ -16,18 +17,7 @@
 namespace motif::sim {
 namespace {
 
-struct Humanoid {
-  Model model;
-  Scene scene;
-  Eigen::VectorXd q0;
-};
-
-Humanoid Load(const std::string& scene_name = "stack_left.json") {
-  Humanoid h{LoadUrdf(DefaultRobotPath()), LoadScene(SceneDirectory() + "/" + scene_name), {}};
-  AddScene(h.model, h.scene);
-  h.q0 = SceneStartConfiguration(h.model, h.scene);
-  return h;
-}
+using Humanoid = test::HumanoidScene;
 
 Eigen::VectorXd RandomConfiguration(const Model& model, std::mt19937& rng) {
   Eigen::VectorXd q(model.nq());
@@ -44,7 +34,7 @@ double AngleBetween(const Mat3& a, const Mat3& b) {
 }
 
 TEST(World, LinkPosesMatchForwardKinematics) {
-  Humanoid h = Load();
+  Humanoid h = test::LoadHumanoidScene();
   std::mt19937 rng(7);
   Data data(h.model);
   for (int trial = 0; trial < 20; ++trial) {
@@ -65,7 +55,7 @@ TEST(World, LinkPosesMatchForwardKinematics) {
 }
 
 TEST(World, CarriedObjectPoseMatchesBodySchema) {
-  Humanoid h = Load();
+  Humanoid h = test::LoadHumanoidScene();
   std::mt19937 rng(11);
   const int cup = h.model.BodyIndex("cup_red"), hand = h.model.BodyIndex("left_grasp");
   Data data(h.model);
@@ -86,7 +76,7 @@ TEST(World, CarriedObjectPoseMatchesBodySchema) {
 class HoldsTheStartPose : public testing::TestWithParam<WorldOptions::Actuation> {};
 
 TEST_P(HoldsTheStartPose, UnderGravity) {
-  Humanoid h = Load();
+  Humanoid h = test::LoadHumanoidScene();
   WorldOptions options;
   options.actuation = GetParam();
   World world(h.model, h.scene, h.q0, options);
@@ -116,7 +106,7 @@ INSTANTIATE_TEST_SUITE_P(World, HoldsTheStartPose,
 // The torque servo carries a grasped cup as load of the hand (the body schema says so): the
 // arm holds still, and the shoulder's torque grows by the cup's gravity torque.
 TEST(World, TorqueServoCarriesTheLoadOfTheBodySchema) {
-  Humanoid h = Load();
+  Humanoid h = test::LoadHumanoidScene();
   const int cup = h.model.BodyIndex("cup_red"), hand = h.model.BodyIndex("left_grasp");
   const int shoulder = h.model.CoordinateIndex("left_shoulder_pitch");
   Eigen::VectorXd q = h.q0;
@@ -153,7 +143,7 @@ TEST(World, TorqueServoCarriesTheLoadOfTheBodySchema) {
 // 0.3 s with the default torque servo (critically damped at ω = 40 rad/s: within 2 % after
 // ω t ≈ 5.8, 0.15 s; bounded by the 40 N m effort); the documented figure in sim/world.h.
 TEST(World, ElbowStepResponseSettles) {
-  Humanoid h = Load();
+  Humanoid h = test::LoadHumanoidScene();
   World world(h.model, h.scene, h.q0);
   const int elbow = h.model.CoordinateIndex("left_elbow");
   const double start = world.JointPositions()[elbow];
@@ -174,7 +164,7 @@ TEST(World, ElbowStepResponseSettles) {
 }
 
 TEST(World, GraspedCupFollowsTheHandAndStandsWhenReleased) {
-  Humanoid h = Load();
+  Humanoid h = test::LoadHumanoidScene();
   const int cup = h.model.BodyIndex("cup_red"), hand = h.model.BodyIndex("left_grasp");
   World world(h.model, h.scene, h.q0);
   for (int b : {h.model.BodyIndex("left_hand"), h.model.BodyIndex("left_finger_a"), h.model.BodyIndex("left_finger_b")})
@@ -219,7 +209,7 @@ TEST(World, GraspedCupFollowsTheHandAndStandsWhenReleased) {
 }
 
 TEST(World, ContactEventsAndDistance) {
-  Humanoid h = Load();
+  Humanoid h = test::LoadHumanoidScene();
   World world(h.model, h.scene, h.q0);
   world.Step(20);
   const int cup = h.model.BodyIndex("cup_red"), table = h.model.BodyIndex("table");
@@ -235,7 +225,7 @@ TEST(World, ContactEventsAndDistance) {
 }
 
 TEST(World, BadInput) {
-  Humanoid h = Load();
+  Humanoid h = test::LoadHumanoidScene();
   EXPECT_THROW(World(h.model, h.scene, Eigen::VectorXd::Zero(3)), InputError);
   World world(h.model, h.scene, h.q0);
   EXPECT_THROW(world.SetTargets(Eigen::VectorXd::Zero(2)), InputError);
@@ -247,7 +237,7 @@ TEST(World, BadInput) {
 }
 
 TEST(World, Deterministic) {
-  Humanoid h = Load();
+  Humanoid h = test::LoadHumanoidScene();
   Eigen::VectorXd q_end[2];
   for (int run = 0; run < 2; ++run) {
     World world(h.model, h.scene, h.q0);

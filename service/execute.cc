@@ -1,5 +1,7 @@
 #include "service/execute.h"
 
+#include "service/walking.h"
+#include "solver/gaze_cost.h"
 #include "model/body_schema.h"
 #include "model/error.h"
 #include "model/kinematics.h"
@@ -114,6 +116,10 @@ struct ActiveNode {
   bool holding = false;    // imitate: waiting for the optimiser
   bool moving = false;     // imitate: the movement runs
   double move_start = 0.0;
+  bool walking = false;    // approach: the base walks to the stance first (WalkOptions)
+  double walk_end = 0.0;   // sim time the walk ends
+  double walk_time = 0.0;  // s of the node spent walking (its timeouts count after it)
+  GazeCost* gaze = nullptr;  // the null-space gaze of the node's controller (GazeOptions)
 };
 
 // Everything one execution needs, stepping the controller and the world together.
@@ -162,6 +168,18 @@ class Runner {
   void StartRetract(const ChartNode& n);
   void Abort(const std::string& why);
   json ImitationJson() const;
+  // Walking (WalkOptions): the start-reach probe and the stance; the walk at the approach.
+  void PlanWalk();
+  void StartWalk();
+  void EndWalk(const ChartNode& n);
+  // Gaze (GazeOptions): a null-space gaze cost on a controller; its target; L1 in view.
+  GazeCost* AddGaze(Controller& c);
+  int GazeTarget() const;
+  void CountGaze();
+  json GazeJson() const;
+  // The reach nodes' controller options: the execution's, with the base held at its stance
+  // after a walk.
+  ControllerOptions ReachOptions() const;
   // Up to its last via-point; the node that ends on the grasp frame also gets the settling
   // time of the whole reach (reach_duration − reach_time).
   double DefaultReachDuration(const ChartNode& n) const {
@@ -230,6 +248,19 @@ class Runner {
   json attention_ = json::object();
   std::map<size_t, Iso3> occlusion_home_;
   std::set<size_t> occlusion_done_;
+  // Walking and gaze.
+  PlanarBase base_;
+  std::string base_why_;                     // why the robot cannot walk
+  bool walk_pending_ = false;
+  WalkPlan walk_plan_;
+  json walk_ = nullptr;
+  int camera_body_ = 0;                      // the description's head camera (0: none)
+  std::vector<int> keep_;                    // the hands' grasp frames (the gaze does not move them)
+  std::vector<int> head_joints_;
+  bool chart_running_ = false;
+  long gaze_steps_ = 0, in_view_steps_ = 0;
+  int last_gaze_target_ = 0;
+  bool hold_base_ = false;                   // after a walk: the reaches keep the base at the stance
 };
 
 void Runner::RestoreSceneSchema() {
@@ -460,6 +491,7 @@ void Runner::ControlStep(Controller& c, const std::string& phase) {
   q_meas_ = world_->JointPositions();
   qdot_meas_ = world_->JointVelocities();
   Observe(phase, q_cmd_);
+  CountGaze();
   AfterStep();
 }
 
@@ -471,6 +503,7 @@ void Runner::HoldStep(const std::string& name) {
   qdot_meas_ = world_->JointVelocities();
   UpdateObjectsFromWorld();
   Observe(name, q_cmd_);
+  CountGaze();
   AfterStep();
 }
 
@@ -523,7 +556,7 @@ void Runner::LeaveLeaf() {
 
 std::unique_ptr<Controller> Runner::ReachController(const ChartNode& n, std::function<Eigen::MatrixXd()>* targets,
                                                     std::vector<double>* times_out) {
-  auto c = std::make_unique<Controller>(model_, ExecutionControllerOptions());
+  auto c = std::make_unique<Controller>(model_, ReachOptions());
   c->AddSecondaryCost(LimitCostWithout(model_, grippers_));
   std::vector<std::pair<int, int>> hands;  // (object, carrier) in the node's order
   for (const std::string& o : n.objects) {
@@ -608,27 +641,39 @@ std::unique_ptr<Controller> Runner::ReachController(const ChartNode& n, std::fun
 void Runner::Predict(const ChartNode& from) {
   Eigen::VectorXd q = q_meas_;
   double reach_err = 0.0, margin = std::numeric_limits<double>::infinity();
+  bool predict_hold = false;  // the predicted walk is over: the predicted reaches hold the base
   const ChartNode* n = &from;
   std::set<std::string> visited;
   while (n->primitive != "imitate" && visited.insert(n->name).second) {
     if (n->primitive == "reach" && !s_.request.have_q0) {
+      auto track_margin = [&](const Eigen::VectorXd& qk) {
+        for (int i = 0; i < model_.nq(); ++i) {
+          const Coordinate& co = model_.coordinate(i);
+          if (co.type == JointType::kContinuous || !tracked_[i]) continue;
+          margin = std::min(margin, std::min(qk[i] - co.lower, co.upper - qk[i]));
+        }
+      };
+      if (walk_pending_ && n->via.front() == "lift") {  // the approach walks first (EnterLeaf)
+        auto w = WalkController(model_, base_, walk_plan_, q, Eigen::VectorXd::Zero(q.size()), ExecutionControllerOptions(), grippers_);
+        AddGaze(*w);
+        const int ws = static_cast<int>(std::lround(walk_plan_.duration / o_.control_dt));
+        for (int k = 0; k < ws; ++k) track_margin(q = w->Step(o_.control_dt));
+        predict_hold = true;  // then the base is held, as in EndWalk
+      }
+      const bool keep_hold = hold_base_;
+      hold_base_ = hold_base_ || predict_hold;
       const Eigen::VectorXd keep_q = q_meas_, keep_qd = qdot_meas_;
       q_meas_ = q;
       qdot_meas_ = Eigen::VectorXd::Zero(q.size());
       std::function<Eigen::MatrixXd()> targets;
       auto c = ReachController(*n, &targets, nullptr);
+      hold_base_ = keep_hold;
+      AddGaze(*c);
       q_meas_ = keep_q;
       qdot_meas_ = keep_qd;
       const double duration = ReachDuration(*n);
       const int steps = static_cast<int>(std::lround(duration / o_.control_dt));
-      for (int k = 0; k < steps; ++k) {
-        q = c->Step(o_.control_dt);
-        for (int i = 0; i < model_.nq(); ++i) {
-          const Coordinate& co = model_.coordinate(i);
-          if (co.type == JointType::kContinuous || !tracked_[i]) continue;
-          margin = std::min(margin, std::min(q[i] - co.lower, co.upper - q[i]));
-        }
-      }
+      for (int k = 0; k < steps; ++k) track_margin(q = c->Step(o_.control_dt));
       Data d(model_);
       ForwardKinematics(model_, d, q);
       for (const std::string& o : n->objects) {
@@ -657,7 +702,12 @@ void Runner::Predict(const ChartNode& from) {
          {"node", from.name},
          {"reach_error_m", reach_err},
          {"joint_limit_margin", Finite(margin)},
-         {"critical", critical.empty() ? json(nullptr) : json(critical)}};
+         {"critical", critical.empty() ? json(nullptr) : json(critical)},
+         {"walk_m", walk_pending_ ? json(walk_plan_.distance) : json(nullptr)}};
+  if (base_.can_walk()) {  // where the prediction has the base at the imitation's start
+    const Eigen::Vector3d b = BasePose(model_, base_, q);
+    e["predicted_base"] = {b.x(), b.y(), b.z()};
+  }
   if (hooks_.on_request) {
     // The request as the controller knows the scene: the memory's estimates of the objects.
     MovementRequest perceived = s_.request;
@@ -947,7 +997,13 @@ void Runner::EnterLeaf(const ChartNode& n) {
       active_.done = true;
       return;
     }
+    if (walk_pending_ && n.via.front() == "lift") {  // the approach walks to the stance first
+      StartWalk();
+      active_.duration = walk_plan_.duration + ReachDuration(n);
+      return;
+    }
     active_.c = ReachController(n, &active_.targets, nullptr);
+    active_.gaze = AddGaze(*active_.c);
     active_.duration = ReachDuration(n);
   } else if (p == "grasp") {
     Grasp(n);
@@ -974,8 +1030,10 @@ void Runner::EnterLeaf(const ChartNode& n) {
     }
   } else if (p == "place") {
     StartPlace(n);
+    if (active_.c) active_.gaze = AddGaze(*active_.c);
   } else if (p == "retract") {
     StartRetract(n);
+    if (active_.c) active_.gaze = AddGaze(*active_.c);
   } else if (p == "hold") {
     active_.duration = n.duration < 0 ? o_.settle_time : n.duration;
   } else if (p == "final") {
@@ -991,6 +1049,11 @@ void Runner::StepActive() {
   ActiveNode& a = active_;
   const std::string& name = a.node->name;
   if (a.c) {
+    if (a.walking && world_->time() + 1e-9 >= a.walk_end) EndWalk(*a.node);
+    if (a.gaze) {  // the most salient object now
+      last_gaze_target_ = GazeTarget();
+      if (last_gaze_target_ != a.gaze->target()) a.gaze->set_target(last_gaze_target_);
+    }
     if (a.targets) a.c->SetViaPointTargets(a.targets());  // follow the objects as they are now
     ControlStep(*a.c, name);
   } else if (a.moving) {
@@ -1018,7 +1081,8 @@ void Runner::StepActive() {
 
 bool Runner::Fires(const ChartNode& n, const ChartTransition& t) {
   const double in_node = world_->time() - active_.entered;
-  if (t.event == "timeout") return in_node + 1e-9 >= t.after;
+  // A walking approach's timeouts count from the walk's end.
+  if (t.event == "timeout") return !active_.walking && in_node - active_.walk_time + 1e-9 >= t.after;
   if (t.event == "target_reached") {
     const ChartNode& leaf = *active_.node;
     if (&n != &leaf) return false;  // a composite's own target: none
@@ -1054,6 +1118,141 @@ bool Runner::Fires(const ChartNode& n, const ChartTransition& t) {
     return false;
   }
   return pending_.count(t.event) > 0;
+}
+
+// ---- walking and gaze
+
+std::string ProbeText(const Model& model, const ReachProbe& p, int l1) {
+  char b[256];
+  std::snprintf(b, sizeof b, "%s '%s' (the whole-body reach of '%s' with the base held ends %.3f m from it)",
+                p.object == l1 ? "L1" : "L2", model.body(p.object).name.c_str(), model.body(p.hand).name.c_str(), p.error_m);
+  return b;
+}
+
+void Runner::PlanWalk() {
+  if (s_.request.have_q0) return;  // the objects start in the hands
+  std::vector<std::pair<int, int>> pairs;
+  const int hand1 = Carrier(l1_);
+  if (hand1 > 0 && !model_.body(hand1).is_object) pairs.emplace_back(l1_, hand1);
+  if (l2_ > 0) {
+    const int hand2 = Carrier(l2_) > 0 ? Carrier(l2_) : hand1;
+    if (hand2 > 0 && !model_.body(hand2).is_object) pairs.emplace_back(l2_, hand2);
+  }
+  if (pairs.empty()) return;
+  const movement::Robot& robot = *s_.movement->spec().robot;
+  std::vector<int> held = base_.coordinates;
+  for (int i : robot.locked) held.push_back(i);
+  for (const std::string& j : s_.request.lock) held.push_back(robot.Joint(j, "lock"));
+  const std::vector<ReachProbe> probes = ProbeReach(model_, q_meas_, pairs, held, robot.joint_weights, o_.walk.reach_tolerance, o_.control_dt);
+  json pj = json::array();
+  std::string out;
+  std::vector<Vec3> targets;
+  for (const ReachProbe& p : probes) {
+    pj.push_back({{"object", model_.body(p.object).name}, {"hand", model_.body(p.hand).name}, {"error_m", p.error_m}, {"in_reach", p.in_reach}});
+    if (!p.in_reach) out += (out.empty() ? "" : "; ") + ProbeText(model_, p, l1_);
+    targets.push_back(ObjectPose(p.object).translation());
+  }
+  if (out.empty()) return;  // in reach: no walk
+  if (!o_.walk.enabled || !base_.can_walk()) {
+    const std::string why = "out of reach at the start: " + out + ", and robot '" + robot.description.name +
+                            "' cannot walk (" + (o_.walk.enabled ? base_why_ : std::string("walking is off")) + ")";
+    Event({{"type", "out_of_reach"}, {"probes", pj}, {"can_walk", false}, {"why", why}});
+    Abort(why);
+    return;
+  }
+  walk_plan_ = PlanStance(model_, base_, q_meas_, targets, o_.walk.standoff, o_.walk.speed, o_.walk.turn_rate, o_.walk.settle);
+  walk_pending_ = true;
+  auto v3 = [](const Eigen::Vector3d& v) { return std::vector<double>{v.x(), v.y(), v.z()}; };
+  walk_ = {{"from", v3(walk_plan_.from)}, {"to", v3(walk_plan_.to)}, {"reached", nullptr}, {"distance_m", walk_plan_.distance},
+           {"walked_m", nullptr}, {"turn_rad", walk_plan_.turn}, {"planned_time_s", walk_plan_.duration},
+           {"start_s", nullptr}, {"end_s", nullptr}, {"probes", pj}};
+  Event({{"type", "out_of_reach"}, {"probes", pj}, {"can_walk", true}, {"why", "out of reach at the start: " + out + "; walking to the table first"}});
+}
+
+void Runner::StartWalk() {
+  active_.c = WalkController(model_, base_, walk_plan_, q_meas_, qdot_meas_, ExecutionControllerOptions(), grippers_);
+  active_.gaze = AddGaze(*active_.c);
+  active_.walking = true;
+  active_.walk_end = world_->time() + walk_plan_.duration;
+  if (memory_) memory_->Freeze(true);  // object locations frozen in the world while walking
+  walk_["start_s"] = world_->time();
+  Event({{"type", "walk_started"}, {"node", active_.node->name}, {"from", walk_["from"]}, {"to", walk_["to"]},
+         {"distance_m", walk_plan_.distance}, {"planned_time_s", walk_plan_.duration}, {"memory_frozen", memory_ != nullptr}});
+}
+
+void Runner::EndWalk(const ChartNode& n) {
+  if (memory_) memory_->Freeze(false);
+  const Eigen::Vector3d reached = BasePose(model_, base_, q_meas_);
+  const double walked = (reached.head<2>() - walk_plan_.from.head<2>()).norm();
+  walk_["reached"] = {reached.x(), reached.y(), reached.z()};
+  walk_["walked_m"] = walked;
+  walk_["end_s"] = world_->time();
+  walk_pending_ = false;
+  active_.walking = false;
+  active_.walk_time = world_->time() - active_.entered;
+  Event({{"type", "walk_ended"}, {"node", n.name}, {"walked_m", walked}, {"reached", walk_["reached"]},
+         {"time_s", active_.walk_time}});
+  // The node reaches from where the robot stands now, the base held there.
+  hold_base_ = true;
+  active_.c = ReachController(n, &active_.targets, nullptr);
+  active_.gaze = AddGaze(*active_.c);
+  active_.duration = active_.walk_time + ReachDuration(n);
+}
+
+ControllerOptions Runner::ReachOptions() const {
+  ControllerOptions o = ExecutionControllerOptions();
+  if (hold_base_) {
+    o.ik.weights = Eigen::VectorXd::Ones(model_.nq());
+    for (int i : base_.coordinates) o.ik.weights[i] = movement::kLockedWeight;
+  }
+  return o;
+}
+
+GazeCost* Runner::AddGaze(Controller& c) {
+  if (!o_.gaze.enabled || camera_body_ <= 0 || head_joints_.empty()) return nullptr;
+  auto g = std::make_shared<GazeCost>(model_, camera_body_, keep_, o_.gaze.weight, o_.gaze.saturation);
+  g->set_target(GazeTarget());
+  c.AddSecondaryCost(g);
+  return g.get();
+}
+
+int Runner::GazeTarget() const {
+  if (!memory_) return l1_;
+  // The most salient object the memory knows (furniture aside); L1 until it knows one.
+  int best = 0;
+  double top = -1.0;
+  for (const MemoryEntry& e : memory_->entries()) {
+    if (!e.known() || furniture_.count(e.body)) continue;
+    const double v = memory_->saliency(e.body);
+    if (v > top) top = v, best = e.body;
+  }
+  return best > 0 ? best : l1_;
+}
+
+void Runner::CountGaze() {
+  if (!chart_running_ || camera_body_ <= 0) return;
+  ++gaze_steps_;
+  const Iso3 X_WC = world_->BodyPose(camera_body_);
+  const motif::Body& b = model_.body(l1_);
+  const Vec3 centre = world_->BodyPose(l1_) * (b.collisions.empty() ? Vec3(Vec3::Zero()) : Vec3(b.collisions[0].X_BG.translation()));
+  const Vec3 v = X_WC.linear().transpose() * (centre - X_WC.translation());
+  const double az = std::atan2(v.y(), v.x()), el = std::atan2(v.z(), std::hypot(v.x(), v.y()));
+  const sim::CameraOptions& c = o_.perception.camera;
+  if (v.x() > 0 && std::abs(az) * kRadToDeg <= 0.5 * c.horizontal_fov_deg && std::abs(el) * kRadToDeg <= 0.5 * c.vertical_fov_deg)
+    ++in_view_steps_;
+}
+
+json Runner::GazeJson() const {
+  if (camera_body_ <= 0) return nullptr;
+  std::vector<std::string> joints;
+  for (int i : head_joints_) joints.push_back(model_.coordinate(i).name);
+  return {{"camera", model_.body(camera_body_).name},
+          {"enabled", o_.gaze.enabled && !head_joints_.empty()},
+          {"head_joints", joints},
+          {"target", last_gaze_target_ > 0 ? json(model_.body(last_gaze_target_).name) : json(nullptr)},
+          {"steps", gaze_steps_},
+          {"l1_in_view_steps", in_view_steps_},
+          {"l1_in_view_fraction", gaze_steps_ > 0 ? json(double(in_view_steps_) / double(gaze_steps_)) : json(nullptr)}};
 }
 
 json Runner::Run(const Eigen::MatrixXd& vias) {
@@ -1108,6 +1307,15 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
   for (const Perturbation& p : o_.perturbations) model_.BodyIndex(p.object, "object to move");
   for (int b : world_->objects()) reference_pose_[b] = world_->BodyPose(b);
   tracked_.assign(model_.nq(), true);
+  {  // walking and gaze: what the robot description says the robot has
+    const movement::RobotDescription& d = s_.movement->spec().robot->description;
+    base_ = FindPlanarBase(model_, d.base_joints, &base_why_);
+    if (!d.head_camera.empty()) {
+      camera_body_ = model_.BodyIndex(d.head_camera, "head camera");
+      for (const movement::HandDescription& h : d.hands) keep_.push_back(model_.BodyIndex(h.grasp_frame, "grasp frame"));
+      head_joints_ = GazeCost::HeadCoordinates(model_, camera_body_, keep_);
+    }
+  }
   for (const auto& [object, carrier] : grasps_) {
     const int h = HandLink(model_, carrier);
     for (int b : RobotSubtree(model_, h)) {
@@ -1167,7 +1375,10 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
             model_.body(l1_).name + ", " + (l2_ > 0 ? model_.body(l2_).name : std::string("none")));
   }
 
+  // Out of reach at the start: walk first, or (no planar base) stop here saying why.
+  if (!finished_) PlanWalk();
   // Run the chart.
+  chart_running_ = true;
   if (!finished_) Enter(chart_.initial);
   int instant = 0;  // transitions without a control step in between
   while (!finished_) {
@@ -1287,6 +1498,8 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
                {"min_clearance_m", Finite(min_clearance_)},
                {"unplanned_contacts", unplanned},
                {"perception", memory_ ? PerceptionJson() : json(nullptr)},
+               {"walk", walk_},
+               {"gaze", GazeJson()},
                {"max_tracking_error_rad", max_tracking_},
                {"controller", {{"steps", controller_steps_},
                                {"clamped_steps", clamped_steps_},

@@ -138,6 +138,49 @@ struct PerceptionOptions {
   std::vector<std::pair<std::string, double>> excite;
 };
 
+/// Walking (issue 15; service/walking.h). Before the chart starts (after the look, with
+/// perception) a whole-body reach probe from the start posture with the base held tells whether
+/// L1 and L2 are within reach: L1 of the hand that grasps it, L2 of the hand that grasps it or
+/// else of L1's hand (L1 goes onto it). When one is not, and the robot description has a planar
+/// base, the chart's first reach node (the approach) walks first: its base joints go to the
+/// stance in front of the linked objects (PlanStance: their middle `standoff` ahead), in the
+/// whole-body IK (task "base"; the arms keep their posture), then the node reaches from where it
+/// stands, the reach nodes holding the base there; its timeouts count from the walk's end. While the base moves, the object
+/// memory (perception) is frozen in world coordinates (ObjectMemory::Freeze). The prediction of
+/// the imitation's start state (ChartHooks::on_request) includes the walk. A robot without a
+/// planar base does not walk: an object out of reach at the start aborts the run before it moves,
+/// naming the object, the hand, the distance left and why the robot cannot walk. Otherwise (no
+/// walk; and in the nodes after the reach) the base joints are what they were: joints of the
+/// whole-body IK like the others.
+/// Outcome: "walk": null (in reach) or {"from": [x, y, yaw], "to": [x, y, yaw] (planned stance),
+/// "reached": [x, y, yaw] (measured at the walk's end), "distance_m" (planned), "walked_m"
+/// (measured straight-line distance of the base), "turn_rad", "planned_time_s", "start_s",
+/// "end_s", "probes": [{"object", "hand", "error_m", "in_reach"}]}; events "walk_started" and
+/// "walk_ended" (node, distances, times) and, for a robot that cannot walk, "out_of_reach".
+struct WalkOptions {
+  bool enabled = true;
+  double standoff = 0.44;       ///< m from the linked objects' middle
+  double speed = 0.25;          ///< m/s, average along the minimum-jerk path
+  double turn_rate = 0.5;       ///< rad/s, average
+  double settle = 0.5;          ///< s at the stance before the reach
+  double reach_tolerance = 0.02;  ///< m: the probe's distance left beyond which an object is out of reach
+};
+
+/// Gaze (issue 15; solver/gaze_cost.h): where the robot description has a head camera, the
+/// head keeps the most salient object in view during the movements: a GazeCost in the null
+/// space of every node's controller (walk, reach, place, retract; the imitation has the
+/// movement's own gaze task on L1, movement.h 4.), moving only the head's joints, so the hands'
+/// tasks are not disturbed. The target: with perception, the most salient object the memory
+/// knows; otherwise L1. Outcome: "gaze": {"camera", "head_joints", "target" (last), "steps"
+/// (control steps of the chart), "l1_in_view_steps", "l1_in_view_fraction" (L1's centre, ground
+/// truth, within the camera's field of view, PerceptionOptions::camera's angles)}; null without
+/// a head camera.
+struct GazeOptions {
+  bool enabled = true;
+  double weight = 5.0;       ///< GazeCost weight (1/s)
+  double saturation = 0.2;   ///< rad
+};
+
 struct ExecuteOptions {
   double control_dt = 0.01;          ///< s, ≥ 1 ms, a multiple of the physics step, ≤ 10 ms
   sim::WorldOptions world;
@@ -168,6 +211,8 @@ struct ExecuteOptions {
   double max_sim_time = 120.0;       ///< s: a chart that has not ended by then is aborted
   PerceptionOptions perception;
   std::vector<Occlusion> occlusions;
+  WalkOptions walk;
+  GazeOptions gaze;
 };
 
 /// What the imitation node does when it starts, and every control step while it holds.

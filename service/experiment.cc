@@ -6,6 +6,7 @@
 #include "service/batch/generate.h"
 #include "service/dds/client.h"
 #include "service/plot/svg_plot.h"
+#include "service/walking.h"
 #include "solver/learning/demonstrations.h"
 #include "solver/learning/learn.h"
 #include "solver/learning/task_space.h"
@@ -402,6 +403,38 @@ struct Prepared {
   StateChart chart;
 };
 
+// The report of a run that cannot start: an object out of reach on a robot that cannot walk
+// (the report's fields as RunChart's; nothing measured).
+json UnreachableReport(const std::string& name, const MovementRequest& request, const std::string& why, const fs::path& dir,
+                       Clock::time_point t_start) {
+  json poses = json::object();
+  for (const SceneObject& so : request.scene.objects) {
+    if (so.parent != "world") continue;
+    const Eigen::Quaterniond q(so.X_PO.linear());
+    const Vec3 p = so.X_PO.translation();
+    poses[so.name] = {{"xyz", {p.x(), p.y(), p.z()}}, {"quat", {q.w(), q.x(), q.y(), q.z()}}};
+  }
+  const std::string message = "aborted: " + why;
+  json report{{"experiment", name},
+              {"success", false},
+              {"final_poses", poses},
+              {"placement_error_m", nullptr},
+              {"tilt_deg", nullptr},
+              {"min_clearance_m", nullptr},
+              {"imitation_error", nullptr},
+              {"optimisation_time_s", nullptr},
+              {"stall_s", 0.0},
+              {"joint_limit_margin", nullptr},
+              {"events", {{{"t", 0.0}, {"type", "out_of_reach"}, {"can_walk", false}, {"why", why}},
+                          {{"t", 0.0}, {"type", "outcome"}, {"message", message}}}},
+              {"sim_time_s", 0.0},
+              {"wall_time_s", Since(t_start)}};
+  std::ofstream f(dir / "report.json");
+  f << report.dump(2) << "\n";
+  if (!f) throw InputError("--out: cannot write " + (dir / "report.json").string());
+  return report;
+}
+
 Prepared Prepare(const ExperimentOptions& o) {
   const auto it = std::find_if(Definitions().begin(), Definitions().end(), [&](const Definition& d) { return d.name == o.name; });
   if (it == Definitions().end() && o.request.empty())
@@ -439,6 +472,10 @@ json RunExperiment(const ExperimentOptions& o) {
   if (!o.robot.empty()) request.robot = o.robot;
   if (!o.scene.empty()) request.scene = LoadScene(o.scene);
   if (!o.solver.empty()) UseBackend(request, o.solver);
+  MoveRobotBack(request, o.start_distance);
+  // A robot that cannot walk, out of reach at the start: a failed run, named, before anything starts.
+  if (const std::string why = OutOfReachWithoutBase(request, ExecuteOptions().walk.reach_tolerance); !why.empty())
+    return UnreachableReport(o.name.empty() ? request.name : o.name, request, why, dir, t_start);
   auto session = BuildSession(request);  // validates the request; names of the joints
 
   // 3. The server.
@@ -587,6 +624,7 @@ json RunSweep(const ExperimentOptions& o) {
       }
       try {
         request.scene = ParseScene(scene.dump(), std::string(name) + " scene");
+        MoveRobotBack(request, o.start_distance);
         BuildSession(request);
         valid = true;
       } catch (const InputError& e) {

@@ -73,6 +73,11 @@ struct ExperimentOptions {
   bool perception = false;
   std::vector<std::string> tutor_shake;  ///< objects the tutor shakes (saliency +1 each, at t = 0)
   std::vector<Perturbation> perturbations;  ///< the experimenter's pushes (execute.h)
+  /// `--start-distance M`: the robot starts M metres further back from the table
+  /// (service/walking.h MoveRobotBack; the chart's approach then walks, execute.h WalkOptions).
+  /// A robot without a planar base out of reach at the start: a failed report (events
+  /// "out_of_reach", "outcome") without starting anything.
+  double start_distance = 0.0;
   int sweep = 0;               ///< > 0: RunSweep's number of scene variations
   long long seed = 1;          ///< RunSweep's seed
   /// Called for every chart event and after every control step (the controller node publishes).

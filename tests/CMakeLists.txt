@@ -9,13 +9,21 @@ if(NOT EXISTS "${MOTIF_SHARED_DIR}/robots")
   list(FILTER MOTIF_TEST_SOURCES EXCLUDE REGEX "/tests/robots/")
 endif()
 
+# Wall-clock budgets of the tests (tests/support/time_scale.h): ×10 under the sanitizers.
+set(MOTIF_TEST_TIME_SCALE 1)
+if(MOTIF_SANITIZE)
+  set(MOTIF_TEST_TIME_SCALE 10)
+endif()
+math(EXPR MOTIF_TEST_TIMEOUT "600 * ${MOTIF_TEST_TIME_SCALE}")
+
 add_library(motif_test_support INTERFACE)
 target_include_directories(motif_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(motif_test_support INTERFACE
   MOTIF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   MOTIF_SHARED_DIR="${MOTIF_SHARED_DIR}"
   MOTIF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-  MOTIF_EXE="$<TARGET_FILE:motif>")
+  MOTIF_EXE="$<TARGET_FILE:motif>"
+  MOTIF_TEST_TIME_SCALE=${MOTIF_TEST_TIME_SCALE})
 
 foreach(src ${MOTIF_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
@@ -26,7 +34,7 @@ foreach(src ${MOTIF_TEST_SOURCES})
   add_executable(${target} ${src})
   target_link_libraries(${target} PRIVATE motif_service motif_test_support motif_warnings GTest::gtest GTest::gtest_main Threads::Threads)
   add_dependencies(${target} motif)
-  gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST TEST_PREFIX "${prefix}." PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST TEST_PREFIX "${prefix}." PROPERTIES TIMEOUT ${MOTIF_TEST_TIMEOUT})
 endforeach()
 add_subdirectory(fuzz)
 

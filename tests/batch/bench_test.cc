@@ -6,6 +6,7 @@
 #include "service/batch/report.h"
 #include "service/batch/variant.h"
 #include "solver/optim/backend.h"
+#include "support/time_scale.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -118,6 +119,7 @@ class BenchCli : public ::testing::Test {
     t["scene"] = Source("model/assets/scenes/stack_obstacle.json");
     t["primitive"] = Source("service/requests/stack.primitive.json");
     t["solver"]["max_iterations"] = max_iterations;
+    t["solver"]["time_limit"] = test::Scaled(t["solver"].value("time_limit", 30.0));  // support/time_scale.h
     const std::string path = Path("template.json");
     std::ofstream(path) << t.dump(1);
     return path;

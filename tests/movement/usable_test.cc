@@ -2,6 +2,8 @@
 // "converged" and exits 1, saying which pair, when and by how much; solver logs never reach
 // stdout (--json stays JSON with Ipopt print_level 5); a q0 whose hand does not hold L1 is an
 // error naming the distance; per-group joint-limit margins name their joint.
+#include "support/time_scale.h"
+
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -41,6 +43,7 @@ nlohmann::json Request(const std::string& name) {
   nlohmann::json j = nlohmann::json::parse(std::ifstream(std::string(MOTIF_SOURCE_DIR) + "/service/requests/" + name + ".json"));
   j["scene"] = std::string(MOTIF_SOURCE_DIR) + "/model/assets/scenes/" + name + ".json";
   j["primitive"] = std::string(MOTIF_SOURCE_DIR) + "/service/requests/stack.primitive.json";
+  j["solver"]["time_limit"] = motif::test::Scaled(j["solver"].value("time_limit", 30.0));  // support/time_scale.h
   return j;
 }
 
@@ -68,7 +71,9 @@ TEST(Usable, JsonStaysJsonWithIpoptLogs) {
   nlohmann::json res;
   ASSERT_NO_THROW(res = nlohmann::json::parse(r.out)) << r.out.substr(0, 400);
   EXPECT_TRUE(r.status == 1 || r.status == 2) << r.status;
-  if (r.status == 2) EXPECT_NE(res["message"].get<std::string>().find("print_level"), std::string::npos) << res["message"];
+  if (r.status == 2) {
+    EXPECT_NE(res["message"].get<std::string>().find("print_level"), std::string::npos) << res["message"];
+  }
   // Ipopt's own output at its default print level does not reach stdout either.
   j["solver"]["options"].erase("print_level");
   const SolveRun plain = Solve(j);

@@ -6,6 +6,7 @@
 #include "service/movement_request.h"
 #include "service/regression.h"
 #include "solver/optim/backend.h"
+#include "support/time_scale.h"
 
 #include <gtest/gtest.h>
 
@@ -70,7 +71,8 @@ TEST_P(OptimisedCost, WithinBoundClearanceAndLimits) {
   const Case c = GetParam();
   ASSERT_TRUE(Golden()[c.request]["backends"].contains(c.backend)) << "run build/motif golden";
   const nlohmann::json& g = Golden()[c.request]["backends"][c.backend];
-  const MovementRequest request = RegressionRequest(RequestPath(c.request), c.backend);
+  MovementRequest request = RegressionRequest(RequestPath(c.request), c.backend);
+  request.solver.time_limit = test::Scaled(request.solver.time_limit);  // support/time_scale.h
   auto session = BuildSession(request);
   const nlohmann::json r = SolveRequest(*session);
   ASSERT_NE(r["status"], "invalid input") << r["message"];

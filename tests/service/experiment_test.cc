@@ -6,8 +6,10 @@
 #include "service/dds/dds.h"
 #include "support.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
+#include <sstream>
 
 namespace motif::test {
 namespace {
@@ -26,10 +28,24 @@ class ExperimentTest : public ServiceTest {
     r.out = (dir_ / label).string();
     r.log = (dir_ / (label + ".txt")).string();
     std::vector<std::string> a{MOTIF_EXE, "experiment"};
+    // Paced runs go kTimeScale times slower in a time-scaled (sanitized) build, so that the
+    // optimisation still has the reach's wall time (support/time_scale.h).
+    const auto speed = std::find(args.begin(), args.end(), "--speed");
+    if (speed == args.end()) {
+      args.insert(args.end(), {"--speed", Pace(1.0)});
+    } else if (speed + 1 != args.end()) {
+      speed[1] = Pace(std::stod(speed[1]));
+    }
     a.insert(a.end(), args.begin(), args.end());
     a.insert(a.end(), {"--out", r.out});
     r.pid = Start(a, r.log, r.log);
     return r;
+  }
+  // A paced experiment's --speed in this build (0, unpaced, stays 0).
+  static std::string Pace(double speed) {
+    std::ostringstream o;
+    o << speed / kTimeScale;
+    return o.str();
   }
   json Finish(const Run& r, int expected_exit) {
     const int rc = Wait(r.pid, 120.0);
@@ -258,14 +274,14 @@ TEST_F(ExperimentTest, ControlNodePublishesOnDds) {
     ASSERT_EQ(client.WaitForServers(1, 20.0), 1);
   }
   const pid_t ctl = Start({MOTIF_EXE, "control", "--domain", std::to_string(domain_), "--experiment", "stack", "--speed",
-                           "2", "--id", "ctl-test", "--out", (dir_ / "control").string()},
+                           Pace(2.0), "--id", "ctl-test", "--out", (dir_ / "control").string()},
                           (dir_ / "control.txt").string(), (dir_ / "control.txt").string());
   std::vector<std::string> types, entered;
   int state_samples = 0, object_samples = 0, nq = 0, nobj = 0;
   bool grasped_seen = false;
   const Clock::time_point t0 = Clock::now();
   int rc = -2;
-  while (Since(t0) < 60.0) {
+  while (Since(t0) < Scaled(60.0)) {
     {
       dds::Loan l(events.get(), 64);
       for (int i = 0; i < l.size(); ++i)

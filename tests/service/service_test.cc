@@ -176,10 +176,11 @@ TEST_F(ServiceTest, DeadlineWithin50ms) {
   // there only the status and an answer within 1 s are required (the figures are printed).
   const bool loaded = Overloaded();
   std::printf("deadline: median %.1f ms%s\n", times[1] * 1e3, loaded ? " (machine overloaded: timing not asserted)" : "");
+  // In a time-scaled (sanitized) build the tolerances are scaled (support/time_scale.h).
   if (loaded) {
-    EXPECT_LT(times[1], 1.0);
+    EXPECT_LT(times[1], Scaled(1.0));
   } else {
-    EXPECT_LT(std::abs(times[1] - 0.2), 0.05) << "median answer time " << times[1] << " s";
+    EXPECT_LT(std::abs(times[1] - 0.2), Scaled(0.05)) << "median answer time " << times[1] << " s";
     EXPECT_GE(with_viapoints, 2) << "the best via-points so far were missing";
   }
 }

@@ -3,6 +3,7 @@
 // process on its own domain id, everything it starts killed at the end.
 #include "service/dds/client.h"
 #include "service/regression.h"
+#include "support/time_scale.h"
 
 #include <gtest/gtest.h>
 
@@ -130,9 +131,10 @@ class ServiceTest : public ::testing::Test {
     return Start(args, "", (dir_ / (id + ".log")).string());
   }
 
-  // Exit status, or -1 when it did not end within `timeout` s (then it is killed), or
-  // 128 + signal.
+  // Exit status, or -1 when it did not end within `timeout` s (scaled: support/time_scale.h;
+  // then it is killed), or 128 + signal.
   int Wait(pid_t pid, double timeout) {
+    timeout = Scaled(timeout);
     const Clock::time_point t0 = Clock::now();
     int st = 0;
     while (true) {

@@ -22,22 +22,11 @@ const std::vector<std::string>& StatusNames() {
 
 // One value of a run line: numbers in full precision, empty for missing or non-finite.
 std::string Value(const json& v) {
-  if (v.is_boolean()) return v.get<bool>() ? "1" : "0";
-  if (v.is_number_integer()) return std::to_string(v.get<long long>());
-  if (v.is_number()) {
-    const double x = v.get<double>();
-    if (!std::isfinite(x)) return "";
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.12g", x);
-    return buf;
-  }
-  if (v.is_string()) {
-    std::string s = v.get<std::string>();
+  return ScalarText(v, 12, [](std::string s) {
     std::replace(s.begin(), s.end(), ';', ',');
     std::replace(s.begin(), s.end(), '\n', ' ');
     return s;
-  }
-  return "";
+  });
 }
 
 std::string OneToken(std::string s) {

@@ -37,16 +37,7 @@ std::string Csv(const std::string& s) {
 
 std::string Cell(const json& v) {
   if (v.is_null()) return "";
-  if (v.is_boolean()) return v.get<bool>() ? "1" : "0";
-  if (v.is_number_integer()) return std::to_string(v.get<long long>());
-  if (v.is_number()) {
-    const double x = v.get<double>();
-    if (!std::isfinite(x)) return "";
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.10g", x);
-    return buf;
-  }
-  if (v.is_string()) return Csv(v.get<std::string>());
+  if (v.is_boolean() || v.is_number() || v.is_string()) return ScalarText(v, 10, Csv);
   return Csv(v.dump());
 }
 
@@ -179,6 +170,20 @@ std::vector<std::string> ResultColumns(const std::vector<json>& records) {
                         "message"})
     cols.push_back(c);
   return cols;
+}
+
+std::string ScalarText(const json& v, int digits, const std::function<std::string(const std::string&)>& text) {
+  if (v.is_boolean()) return v.get<bool>() ? "1" : "0";
+  if (v.is_number_integer()) return std::to_string(v.get<long long>());
+  if (v.is_number()) {
+    const double x = v.get<double>();
+    if (!std::isfinite(x)) return "";
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.*g", digits, x);
+    return buf;
+  }
+  if (v.is_string()) return text(v.get<std::string>());
+  return "";
 }
 
 void WriteResultsCsv(const std::vector<json>& records, const std::string& path) {

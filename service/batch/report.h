@@ -12,6 +12,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <functional>
+
 #include <string>
 #include <vector>
 
@@ -49,6 +51,10 @@ std::string MultiStartMarkdown(const std::vector<VariantSummary>& summaries);
 /// best_start, check, message.
 std::vector<std::string> ResultColumns(const std::vector<nlohmann::json>& records);
 void WriteResultsCsv(const std::vector<nlohmann::json>& records, const std::string& path);
+
+/// A scalar as a table cell: booleans 1/0, integers in full, numbers with `digits` significant
+/// digits ("" when not finite); `text` for strings; "" otherwise (results.csv, the OMPL log).
+std::string ScalarText(const nlohmann::json& v, int digits, const std::function<std::string(const std::string&)>& text);
 
 void WriteVariantPlot(const std::vector<nlohmann::json>& records, const std::vector<VariantSummary>& summaries,
                       const std::string& path);

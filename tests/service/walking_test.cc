@@ -34,7 +34,7 @@ TEST_F(WalkingTest, FromOneMetreBeforeTheTableTheRobotWalksAndTheStackSucceeds) 
   StartServer("walk", 1);
   {
     dds::Client client(ClientOn(domain_));
-    ASSERT_EQ(client.WaitForServers(1, 20.0), 1);
+    ASSERT_EQ(client.WaitForServers(1, Scaled(20.0)), 1);
   }
   struct Run {
     std::string label, out, log;
@@ -55,7 +55,7 @@ TEST_F(WalkingTest, FromOneMetreBeforeTheTableTheRobotWalksAndTheStackSucceeds) 
     runs.push_back(r);
   }
   for (const Run& r : runs) {
-    const int rc = Wait(r.pid, 180.0);
+    const int rc = Wait(r.pid, 180.0);  // scaled by Wait
     const std::string text = Text(r.log);
     std::printf("%s", text.c_str());
     EXPECT_EQ(rc, 0) << r.label << ":\n" << text;

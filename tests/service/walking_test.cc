@@ -81,6 +81,11 @@ TEST_F(WalkingTest, FromOneMetreBeforeTheTableTheRobotWalksAndTheStackSucceeds) 
                 (*ended)["time_s"].get<double>(), walk["from"][0].get<double>(), walk["from"][1].get<double>(),
                 walk["reached"][0].get<double>(), walk["reached"][1].get<double>(),
                 1000 * rep["placement_error_m"].get<double>());
+    // The head keeps L1 in view while the robot walks, reaches and stacks.
+    ASSERT_TRUE(rec["outcome"]["gaze"].is_object());
+    std::printf("%s: L1 in the camera's view %.3f of %d control steps\n", r.label.c_str(),
+                rec["outcome"]["gaze"]["l1_in_view_fraction"].get<double>(), rec["outcome"]["gaze"]["steps"].get<int>());
+    EXPECT_GE(rec["outcome"]["gaze"]["l1_in_view_fraction"].get<double>(), 0.9) << r.label;
     // The base starts 1 m back and ends about where the shipped scene puts it.
     EXPECT_NEAR(walk["from"][0].get<double>(), -1.0, 1e-6);
     EXPECT_NEAR(walk["reached"][0].get<double>(), 0.0, 0.05);

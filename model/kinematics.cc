@@ -1,6 +1,7 @@
 #include "model/kinematics.h"
 
 #include "model/error.h"
+#include "model/kinematics_derivative.h"
 
 #include <cmath>
 
@@ -97,22 +98,13 @@ void AddPointJacobianTransposeTimes(const Model& model, const Data& data, int bo
   }
 }
 
-namespace {
-// A body counts for the robot's COM if it is a robot body, or an object carried by one.
-bool CountsForCom(const Model& model, int i) {
-  if (!model.body(i).is_object) return true;
-  for (int p = model.body(i).parent; p > 0; p = model.body(p).parent)
-    if (!model.body(p).is_object) return true;
-  return false;
-}
-}  // namespace
 
 Vec3 CenterOfMass(const Model& model, const Data& data) {
   Vec3 c = Vec3::Zero();
   double m = 0.0;
   for (int i = 0; i < model.num_bodies(); ++i) {
     const Inertial& in = model.body(i).inertial;
-    if (in.mass <= 0.0 || !CountsForCom(model, i)) continue;
+    if (in.mass <= 0.0 || !CountsForCenterOfMass(model, i)) continue;
     c += in.mass * (data.X_WB[i] * in.com);
     m += in.mass;
   }
@@ -124,7 +116,7 @@ void CenterOfMassJacobian(const Model& model, const Data& data, Eigen::Ref<Eigen
   double m = 0.0;
   for (int i = 0; i < model.num_bodies(); ++i) {
     const Inertial& in = model.body(i).inertial;
-    if (in.mass <= 0.0 || !CountsForCom(model, i)) continue;
+    if (in.mass <= 0.0 || !CountsForCenterOfMass(model, i)) continue;
     m += in.mass;
     const Vec3 p = data.X_WB[i] * in.com;
     for (int s : model.support(i)) {

@@ -1,6 +1,7 @@
 #include "model/tasks.h"
 
 #include "model/error.h"
+#include "model/kinematics_derivative.h"
 
 #include <cmath>
 
@@ -374,6 +375,256 @@ void GazeTask::Error(const Eigen::Ref<const Eigen::VectorXd>& x_target, const Ei
                      Eigen::Ref<Eigen::VectorXd> e) const {
   e[0] = WrapAngle(x_target[0] - x[0]);
   e[1] = x_target[1] - x[1];
+}
+
+// ---------------------------------------------------------------- J̇(v), closed form
+//
+// Notation as in the header; Ẏ is the derivative of Y along the joint velocity motion.v.
+// Ṙ_B = [ω_B]× R_B, so d(R_Bᵀ)/dt = −R_Bᵀ [ω_B]×; a vector u fixed in B turns as ω_B × R_B u.
+
+void Task::JacobianDerivative(const Model& model, const Data& data, const Motion& motion, const LinkedObjects* links,
+                              Eigen::Ref<Eigen::MatrixXd> Jdot, TaskScratch& scratch) const {
+  if (Jdot.rows() != dim_ || Jdot.cols() != model.nq())
+    throw InputError("task '" + name_ + "': expected J̇ of " + std::to_string(dim_) + "x" + std::to_string(model.nq()) +
+                     ", got " + std::to_string(Jdot.rows()) + "x" + std::to_string(Jdot.cols()));
+  if (motion.v.size() != model.nq() || static_cast<int>(motion.w_WB.size()) != model.num_bodies())
+    throw InputError("task '" + name_ + "': the joint motion was computed for another model");
+  DoJacobianDerivative(model, data, motion, links, Jdot, scratch);
+}
+
+namespace {
+
+// Relative position v = p_Q − p_R in F's axes, x = R_Fᵀ v, with J_Q (3 × nq) the Jacobian of the
+// point Q and J̇_Q its derivative, vdot_Q its velocity:
+//   J = R_Fᵀ M,  M = J_Q − Jv_R + [v]× Jw_F,
+//   J̇ = R_Fᵀ (Ṁ − [ω_F]× M),  Ṁ = J̇_Q − J̇v_R + [v̇]× Jw_F + [v]× J̇w_F.
+// Writes J into `J` and J̇ into `Jdot` (3 × nq each); uses scratch buffers 4 to 9.
+void RelativePositionDerivative(const Model& model, const Data& data, const Motion& motion, const Vec3& p_Q,
+                                const Vec3& vdot_Q, const Eigen::MatrixXd& J_Q, const Eigen::MatrixXd& Jdot_Q, int r,
+                                int f, TaskScratch& scratch, Eigen::MatrixXd& J, Eigen::MatrixXd& Jdot) {
+  const int nq = model.nq();
+  Eigen::MatrixXd& Jr = scratch.Get(4, nq);
+  Eigen::MatrixXd& Jw = scratch.Get(5, nq);
+  Eigen::MatrixXd& Jdr = scratch.Get(6, nq);
+  Eigen::MatrixXd& Jdw = scratch.Get(7, nq);
+  Eigen::MatrixXd& M = scratch.Get(8, nq);
+  Eigen::MatrixXd& Md = scratch.Get(9, nq);
+  const Vec3 v = p_Q - data.X_WB[r].translation();
+  const Vec3 vdot = vdot_Q - motion.v_WB[r];
+  const Mat3 R_FW = data.X_WB[f].linear().transpose();
+  PointJacobian(model, data, r, data.X_WB[r].translation(), Jr);
+  RotationalJacobian(model, data, f, Jw);
+  PointJacobianDerivative(model, data, motion, r, data.X_WB[r].translation(), Jdr);
+  RotationalJacobianDerivative(model, data, motion, f, Jdw);
+  M = J_Q - Jr;
+  M.noalias() += Skew(v) * Jw;
+  Md = Jdot_Q - Jdr;
+  Md.noalias() += Skew(vdot) * Jw;
+  Md.noalias() += Skew(v) * Jdw;
+  Md.noalias() -= Skew(motion.w_WB[f]) * M;
+  J.noalias() = R_FW * M;
+  Jdot.noalias() = R_FW * Md;
+}
+
+// ∂E/∂β and ∂E/∂γ of EulerRateMap (E depends on β and γ only).
+void EulerRateMapDerivatives(const Vec3& abc, Mat3& dE_db, Mat3& dE_dg) {
+  const double sb = std::sin(abc[1]), cb = std::cos(abc[1]);
+  const double sg = std::sin(abc[2]), cg = std::cos(abc[2]);
+  dE_db << -cg * sb, 0, 0, -sg * sb, 0, 0, -cb, 0, 0;
+  dE_dg << -sg * cb, -cg, 0, cg * cb, -sg, 0, 0, 0, 0;
+}
+
+}  // namespace
+
+void PositionTask::DoJacobianDerivative(const Model& model, const Data& data, const Motion& motion,
+                                        const LinkedObjects* links, Eigen::Ref<Eigen::MatrixXd> Jdot,
+                                        TaskScratch& scratch) const {
+  const int e = effector_.Resolve(links), r = reference_.Resolve(links), f = frame_.Resolve(links);
+  const int nq = model.nq();
+  Eigen::MatrixXd& Je = scratch.Get(0, nq);
+  Eigen::MatrixXd& Jde = scratch.Get(1, nq);
+  Eigen::MatrixXd& J = scratch.Get(2, nq);
+  Eigen::MatrixXd& Jd = scratch.Get(3, nq);
+  const Vec3 p_e = data.X_WB[e].translation();
+  PointJacobian(model, data, e, p_e, Je);
+  PointJacobianDerivative(model, data, motion, e, p_e, Jde);
+  RelativePositionDerivative(model, data, motion, p_e, motion.v_WB[e], Je, Jde, r, f, scratch, J, Jd);
+  for (int k = 0; k < dim_; ++k) Jdot.row(k) = Jd.row(axes_[k]);
+}
+
+void EulerTask::DoJacobianDerivative(const Model& model, const Data& data, const Motion& motion,
+                                     const LinkedObjects* links, Eigen::Ref<Eigen::MatrixXd> Jdot,
+                                     TaskScratch& scratch) const {
+  // J = N D with N = E(x)⁻¹ R_Rᵀ, D = Jw_E − Jw_R; J̇ = Ṅ D + N Ḋ with
+  // Ṅ = −E⁻¹ Ė N − N [ω_R]×, Ė = ∂E/∂β β̇ + ∂E/∂γ γ̇, ẋ = N (ω_E − ω_R).
+  const int e = effector_.Resolve(links), r = reference_.Resolve(links);
+  const int nq = model.nq();
+  const Mat3 R_RW = data.X_WB[r].linear().transpose();
+  const Vec3 abc = FromRotation(R_RW * data.X_WB[e].linear());
+  Eigen::MatrixXd& D = scratch.Get(0, nq);
+  Eigen::MatrixXd& Jr = scratch.Get(1, nq);
+  Eigen::MatrixXd& Dd = scratch.Get(2, nq);
+  Eigen::MatrixXd& Jdr = scratch.Get(3, nq);
+  Eigen::MatrixXd& Jf = scratch.Get(4, nq);
+  RotationalJacobian(model, data, e, D);
+  RotationalJacobian(model, data, r, Jr);
+  D -= Jr;
+  RotationalJacobianDerivative(model, data, motion, e, Dd);
+  RotationalJacobianDerivative(model, data, motion, r, Jdr);
+  Dd -= Jdr;
+  const Mat3 Einv = EulerRateMap(abc).inverse();
+  const Mat3 N = Einv * R_RW;
+  const Vec3 xdot = N * (motion.w_WB[e] - motion.w_WB[r]);
+  Mat3 dE_db, dE_dg;
+  EulerRateMapDerivatives(abc, dE_db, dE_dg);
+  const Mat3 Edot = dE_db * xdot[1] + dE_dg * xdot[2];
+  const Mat3 Ndot = -Einv * Edot * N - N * Skew(motion.w_WB[r]);
+  Jf.noalias() = Ndot * D;
+  Jf.noalias() += N * Dd;
+  for (int k = 0; k < dim_; ++k) Jdot.row(k) = Jf.row(angles_[k]);
+}
+
+void PolarTask::DoJacobianDerivative(const Model& model, const Data& data, const Motion& motion,
+                                     const LinkedObjects* links, Eigen::Ref<Eigen::MatrixXd> Jdot,
+                                     TaskScratch& scratch) const {
+  // Jd = ∂d/∂q = R_Rᵀ (−[w]×) D with w = R_E u, D = Jw_E − Jw_R;
+  // J̇d = R_Rᵀ ([ω_R]× [w]× D − [ẇ]× D − [w]× Ḋ), ẇ = ω_E × w; ḋ = Jd v.
+  const int e = effector_.Resolve(links), r = reference_.Resolve(links);
+  const int nq = model.nq();
+  const Mat3 R_RW = data.X_WB[r].linear().transpose();
+  const Vec3 w = data.X_WB[e].linear() * axis_;
+  const Vec3 d = R_RW * w;
+  const double rho = std::hypot(d.x(), d.y());
+  Eigen::MatrixXd& D = scratch.Get(0, nq);
+  Eigen::MatrixXd& Jr = scratch.Get(1, nq);
+  Eigen::MatrixXd& Dd = scratch.Get(2, nq);
+  Eigen::MatrixXd& Jdr = scratch.Get(3, nq);
+  Eigen::MatrixXd& Jd = scratch.Get(4, nq);
+  Eigen::MatrixXd& Jdd = scratch.Get(5, nq);
+  RotationalJacobian(model, data, e, D);
+  RotationalJacobian(model, data, r, Jr);
+  D -= Jr;
+  RotationalJacobianDerivative(model, data, motion, e, Dd);
+  RotationalJacobianDerivative(model, data, motion, r, Jdr);
+  Dd -= Jdr;
+  const Vec3 wdot = motion.w_WB[e].cross(w);
+  const Mat3 Sw = Skew(w);
+  Jd.noalias() = (R_RW * -Sw) * D;
+  Jdd.noalias() = (R_RW * (Skew(motion.w_WB[r]) * Sw - Skew(wdot))) * D;
+  Jdd.noalias() -= (R_RW * Sw) * Dd;
+  if (rho > 1e-9) {
+    const Vec3 dd = R_RW * (motion.w_WB[e] - motion.w_WB[r]).cross(w);  // ḋ
+    const double rhodot = (d.x() * dd.x() + d.y() * dd.y()) / rho;
+    // θ row: (d_z/ρ)(d_x Jd_x + d_y Jd_y) − ρ Jd_z.
+    const double k = d.z() / rho, kdot = (dd.z() * rho - d.z() * rhodot) / (rho * rho);
+    Jdot.row(0) = kdot * (d.x() * Jd.row(0) + d.y() * Jd.row(1)) +
+                  k * (dd.x() * Jd.row(0) + dd.y() * Jd.row(1) + d.x() * Jdd.row(0) + d.y() * Jdd.row(1)) -
+                  rhodot * Jd.row(2) - rho * Jdd.row(2);
+    // φ row: (d_x Jd_y − d_y Jd_x)/ρ².
+    const double rho2 = rho * rho;
+    Jdot.row(1) = (dd.x() * Jd.row(1) + d.x() * Jdd.row(1) - dd.y() * Jd.row(0) - d.y() * Jdd.row(0)) / rho2 -
+                  (2.0 * rhodot / (rho2 * rho)) * (d.x() * Jd.row(1) - d.y() * Jd.row(0));
+  } else {
+    Jdot.row(0) = (d.z() >= 0 ? 1.0 : -1.0) * Jdd.row(0);
+    Jdot.row(1).setZero();
+  }
+}
+
+void InclinationTask::DoJacobianDerivative(const Model& model, const Data& data, const Motion& motion,
+                                           const LinkedObjects* links, Eigen::Ref<Eigen::MatrixXd> Jdot,
+                                           TaskScratch& scratch) const {
+  // J = −nᵀ D, D = Jw_E − Jw_R; J̇ = −ṅᵀ D − nᵀ Ḋ with n = m/|m| and ṅ = (ṁ − n (n·ṁ))/|m|
+  // for m = a × b (ṁ = ȧ × b + a × ḃ, ȧ = ω_E × a, ḃ = ω_R × b), or for the tip's fixed axis.
+  const int e = effector_.Resolve(links), r = reference_.Resolve(links);
+  const int nq = model.nq();
+  const Vec3 a = data.X_WB[e].linear() * a_E_;
+  const Vec3 b = data.X_WB[r].linear() * b_R_;
+  const Vec3 adot = motion.w_WB[e].cross(a), bdot = motion.w_WB[r].cross(b);
+  const Vec3 c = a.cross(b);
+  Vec3 m, mdot;
+  if (c.norm() > 1e-9) {
+    m = c;
+    mdot = adot.cross(b) + a.cross(bdot);
+  } else {
+    m = Vec3::UnitX() - a.x() * a;
+    mdot = -adot.x() * a - a.x() * adot;
+    if (m.norm() < 1e-6) {
+      // a ∥ x: Eigen's unitOrthogonal is (−a_y, a_x, 0)/|·| there.
+      m = Vec3(-a.y(), a.x(), 0.0);
+      mdot = Vec3(-adot.y(), adot.x(), 0.0);
+    }
+  }
+  const double mn = m.norm();
+  const Vec3 n = m / mn;
+  const Vec3 ndot = (mdot - n * n.dot(mdot)) / mn;
+  Eigen::MatrixXd& D = scratch.Get(0, nq);
+  Eigen::MatrixXd& Jr = scratch.Get(1, nq);
+  Eigen::MatrixXd& Dd = scratch.Get(2, nq);
+  Eigen::MatrixXd& Jdr = scratch.Get(3, nq);
+  RotationalJacobian(model, data, e, D);
+  RotationalJacobian(model, data, r, Jr);
+  D -= Jr;
+  RotationalJacobianDerivative(model, data, motion, e, Dd);
+  RotationalJacobianDerivative(model, data, motion, r, Jdr);
+  Dd -= Jdr;
+  Jdot.row(0).noalias() = -ndot.transpose() * D;
+  Jdot.row(0).noalias() -= n.transpose() * Dd;
+}
+
+void JointTask::DoJacobianDerivative(const Model&, const Data&, const Motion&, const LinkedObjects*,
+                                     Eigen::Ref<Eigen::MatrixXd> Jdot, TaskScratch&) const {
+  Jdot.setZero();  // J is constant
+}
+
+void ComTask::DoJacobianDerivative(const Model& model, const Data& data, const Motion& motion,
+                                   const LinkedObjects* links, Eigen::Ref<Eigen::MatrixXd> Jdot,
+                                   TaskScratch& scratch) const {
+  const int r = reference_.Resolve(links), f = frame_.Resolve(links);
+  const int nq = model.nq();
+  Eigen::MatrixXd& Jc = scratch.Get(0, nq);
+  Eigen::MatrixXd& Jdc = scratch.Get(1, nq);
+  Eigen::MatrixXd& J = scratch.Get(2, nq);
+  Eigen::MatrixXd& Jd = scratch.Get(3, nq);
+  CenterOfMassJacobian(model, data, Jc);
+  CenterOfMassJacobianDerivative(model, data, motion, Jdc);
+  RelativePositionDerivative(model, data, motion, CenterOfMass(model, data), CenterOfMassVelocity(model, data, motion),
+                             Jc, Jdc, r, f, scratch, J, Jd);
+  for (int k = 0; k < dim_; ++k) Jdot.row(k) = Jd.row(axes_[k]);
+}
+
+void GazeTask::DoJacobianDerivative(const Model& model, const Data& data, const Motion& motion,
+                                    const LinkedObjects* links, Eigen::Ref<Eigen::MatrixXd> Jdot,
+                                    TaskScratch& scratch) const {
+  const int t = effector_.Resolve(links), c = reference_.Resolve(links);
+  const int nq = model.nq();
+  Eigen::MatrixXd& Jt = scratch.Get(0, nq);
+  Eigen::MatrixXd& Jdt = scratch.Get(1, nq);
+  Eigen::MatrixXd& Jv = scratch.Get(2, nq);
+  Eigen::MatrixXd& Jdv = scratch.Get(3, nq);
+  const Vec3 p_t = data.X_WB[t].translation();
+  PointJacobian(model, data, t, p_t, Jt);
+  PointJacobianDerivative(model, data, motion, t, p_t, Jdt);
+  RelativePositionDerivative(model, data, motion, p_t, motion.v_WB[t], Jt, Jdt, c, c, scratch, Jv, Jdv);
+  const Vec3 v = data.X_WB[c].linear().transpose() * (p_t - data.X_WB[c].translation());
+  const Vec3 vd = Jv * motion.v;
+  const double h2 = v.x() * v.x() + v.y() * v.y();
+  const double h = std::sqrt(h2);
+  if (!(h > 1e-12)) {
+    Jdot.setZero();
+    return;
+  }
+  // yaw row (v_x Jv_y − v_y Jv_x)/h².
+  const double h2dot = 2.0 * (v.x() * vd.x() + v.y() * vd.y());
+  Jdot.row(0) = (vd.x() * Jv.row(1) + v.x() * Jdv.row(1) - vd.y() * Jv.row(0) - v.y() * Jdv.row(0)) / h2 -
+                (h2dot / (h2 * h2)) * (v.x() * Jv.row(1) - v.y() * Jv.row(0));
+  // pitch row P/n² with P = h Jv_z − (v_z/h) S, S = v_x Jv_x + v_y Jv_y, n² = h² + v_z².
+  const double n2 = h2 + v.z() * v.z();
+  const double hdot = 0.5 * h2dot / h, n2dot = h2dot + 2.0 * v.z() * vd.z();
+  const double k = v.z() / h, kdot = (vd.z() * h - v.z() * hdot) / h2;
+  const auto S = v.x() * Jv.row(0) + v.y() * Jv.row(1);
+  const auto Sdot = vd.x() * Jv.row(0) + v.x() * Jdv.row(0) + vd.y() * Jv.row(1) + v.y() * Jdv.row(1);
+  Jdot.row(1) = (hdot * Jv.row(2) + h * Jdv.row(2) - kdot * S - k * Sdot) / n2 -
+                (n2dot / (n2 * n2)) * (h * Jv.row(2) - k * S);
 }
 
 }  // namespace motif

@@ -28,13 +28,15 @@
 
 namespace motif {
 
-/// Scratch buffers of task evaluations: six 3 × nq matrices, sized on first use for a given
+struct Motion;  // kinematics_derivative.h
+
+/// Scratch buffers of task evaluations: twelve 3 × nq matrices, sized on first use for a given
 /// nq and overwritten by every evaluation (nothing carries over from one call to the next, so
 /// results never depend on call history). One per evaluator (controller, cost term, thread);
 /// the tasks of one evaluator share it, one call at a time.
 class TaskScratch {
  public:
-  static constexpr int kSize = 6;
+  static constexpr int kSize = 12;
   /// Buffer k (0 ≤ k < kSize), resized to 3 × nq if needed.
   Eigen::MatrixXd& Get(int k, int nq);
 
@@ -66,6 +68,13 @@ class Task {
                Eigen::Ref<Eigen::MatrixXd> J) const;
   /// Value only.
   void Value(const Model& model, const Data& data, const LinkedObjects* links, Eigen::Ref<Eigen::VectorXd> x) const;
+  /// J̇(v) = Σ_k (∂J/∂q_k) v_k (dim × nq): the derivative of J along the joint velocity
+  /// v = motion.v, at the state held by `data`, with `motion` from ComputeMotion at that state
+  /// (kinematics_derivative.h). In closed form, no forward kinematics; tested against central
+  /// differences of J along v (tests/model/task_jacobian_test.cc). Throws InputError on size
+  /// mismatches or an unresolvable linked object.
+  void JacobianDerivative(const Model& model, const Data& data, const Motion& motion, const LinkedObjects* links,
+                          Eigen::Ref<Eigen::MatrixXd> Jdot, TaskScratch& scratch) const;
   /// Feedback towards x_target from x; default x_target − x.
   virtual void Error(const Eigen::Ref<const Eigen::VectorXd>& x_target, const Eigen::Ref<const Eigen::VectorXd>& x,
                      Eigen::Ref<Eigen::VectorXd> e) const;
@@ -84,6 +93,10 @@ class Task {
   /// x and J; J is pre-sized dim × nq. `scratch` null: skip J (value only).
   virtual void DoCompute(const Model& model, const Data& data, const LinkedObjects* links,
                          Eigen::Ref<Eigen::VectorXd> x, Eigen::Ref<Eigen::MatrixXd> J, TaskScratch* scratch) const = 0;
+  /// J̇(v) into Jdot (pre-sized dim × nq).
+  virtual void DoJacobianDerivative(const Model& model, const Data& data, const Motion& motion,
+                                    const LinkedObjects* links, Eigen::Ref<Eigen::MatrixXd> Jdot,
+                                    TaskScratch& scratch) const = 0;
 
   std::string name_;
   int dim_;
@@ -102,6 +115,8 @@ class PositionTask final : public Task {
  protected:
   void DoCompute(const Model&, const Data&, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd>,
                  Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
+  void DoJacobianDerivative(const Model&, const Data&, const Motion&, const LinkedObjects*, Eigen::Ref<Eigen::MatrixXd>,
+                            TaskScratch&) const override;
 
  private:
   std::vector<int> axes_;
@@ -129,6 +144,8 @@ class EulerTask final : public Task {
  protected:
   void DoCompute(const Model&, const Data&, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd>,
                  Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
+  void DoJacobianDerivative(const Model&, const Data&, const Motion&, const LinkedObjects*, Eigen::Ref<Eigen::MatrixXd>,
+                            TaskScratch&) const override;
 
  private:
   std::vector<int> angles_;
@@ -151,6 +168,8 @@ class PolarTask final : public Task {
  protected:
   void DoCompute(const Model&, const Data&, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd>,
                  Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
+  void DoJacobianDerivative(const Model&, const Data&, const Motion&, const LinkedObjects*, Eigen::Ref<Eigen::MatrixXd>,
+                            TaskScratch&) const override;
 
  private:
   Vec3 axis_;
@@ -171,6 +190,8 @@ class InclinationTask final : public Task {
  protected:
   void DoCompute(const Model&, const Data&, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd>,
                  Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
+  void DoJacobianDerivative(const Model&, const Data&, const Motion&, const LinkedObjects*, Eigen::Ref<Eigen::MatrixXd>,
+                            TaskScratch&) const override;
 
  private:
   Vec3 a_E_, b_R_;
@@ -186,6 +207,8 @@ class JointTask final : public Task {
  protected:
   void DoCompute(const Model&, const Data&, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd>,
                  Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
+  void DoJacobianDerivative(const Model&, const Data&, const Motion&, const LinkedObjects*, Eigen::Ref<Eigen::MatrixXd>,
+                            TaskScratch&) const override;
 
  private:
   std::vector<int> coords_;
@@ -202,6 +225,8 @@ class ComTask final : public Task {
  protected:
   void DoCompute(const Model&, const Data&, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd>,
                  Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
+  void DoJacobianDerivative(const Model&, const Data&, const Motion&, const LinkedObjects*, Eigen::Ref<Eigen::MatrixXd>,
+                            TaskScratch&) const override;
 
  private:
   std::vector<int> axes_;
@@ -220,6 +245,8 @@ class GazeTask final : public Task {
  protected:
   void DoCompute(const Model&, const Data&, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd>,
                  Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
+  void DoJacobianDerivative(const Model&, const Data&, const Motion&, const LinkedObjects*, Eigen::Ref<Eigen::MatrixXd>,
+                            TaskScratch&) const override;
 };
 
 /// Wraps an angle into (−π, π].

@@ -23,6 +23,16 @@ void TurnedPositionTask::DoCompute(const Model& model, const Data& data, const L
   x.head<3>() = R_.transpose() * v;
 }
 
+void TurnedPositionTask::DoJacobianDerivative(const Model& model, const Data& data, const Motion& motion,
+                                              const LinkedObjects* links, Eigen::Ref<Eigen::MatrixXd> Jdot,
+                                              TaskScratch& scratch) const {
+  inner_->JacobianDerivative(model, data, motion, links, Jdot, scratch);
+  for (Eigen::Index c = 0; c < Jdot.cols(); ++c) {
+    const Vec3 v = Jdot.col(c);
+    Jdot.col(c) = R_.transpose() * v;
+  }
+}
+
 ShiftedPolarTask::ShiftedPolarTask(std::string name, std::shared_ptr<const Task> inner, double shift)
     : Task(std::move(name), 2, inner->effector(), inner->reference(), inner->frame()), inner_(std::move(inner)),
       shift_(shift) {
@@ -35,6 +45,12 @@ void ShiftedPolarTask::DoCompute(const Model& model, const Data& data, const Lin
   if (scratch) inner_->Compute(model, data, links, x, J, *scratch);
   else inner_->Value(model, data, links, x);
   x[1] -= shift_;
+}
+
+void ShiftedPolarTask::DoJacobianDerivative(const Model& model, const Data& data, const Motion& motion,
+                                            const LinkedObjects* links, Eigen::Ref<Eigen::MatrixXd> Jdot,
+                                            TaskScratch& scratch) const {
+  inner_->JacobianDerivative(model, data, motion, links, Jdot, scratch);
 }
 
 std::vector<std::shared_ptr<const Task>> ImitatedTasks(const learning::TaskSpace& space, double heading) {

@@ -28,6 +28,8 @@ class TurnedPositionTask final : public Task {
  protected:
   void DoCompute(const Model&, const Data&, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd>,
                  Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
+  void DoJacobianDerivative(const Model&, const Data&, const Motion&, const LinkedObjects*, Eigen::Ref<Eigen::MatrixXd>,
+                            TaskScratch&) const override;
 
  private:
   std::shared_ptr<const Task> inner_;
@@ -47,6 +49,8 @@ class ShiftedPolarTask final : public Task {
  protected:
   void DoCompute(const Model&, const Data&, const LinkedObjects*, Eigen::Ref<Eigen::VectorXd>,
                  Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
+  void DoJacobianDerivative(const Model&, const Data&, const Motion&, const LinkedObjects*, Eigen::Ref<Eigen::MatrixXd>,
+                            TaskScratch&) const override;
 
  private:
   std::shared_ptr<const Task> inner_;

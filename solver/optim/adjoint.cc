@@ -1,19 +1,20 @@
 #include "solver/optim/adjoint.h"
 
 #include "model/error.h"
+#include "model/kinematics_derivative.h"
 
 #include <cmath>
 
 namespace motif::opt {
 namespace {
 
-constexpr double kDirectionalStep = 1e-6;
-
 // Every buffer of the reverse pass, sized on the first call (later calls allocate nothing).
 struct Workspace {
-  std::unique_ptr<Data> data;
-  Eigen::MatrixXd Jp, Jm, dC_dr, dE_dr, dE_dx, A0, JW;
-  Eigen::VectorXd lam, lam_eff, a, b, c, u, mu, w, dq, dq0, y0, qp, tmp, xs;
+  std::unique_ptr<Data> data;      // forward kinematics at the step's q_t
+  std::unique_ptr<Motion> motion;  // body velocities along one direction at q_t
+  TaskScratch scratch;
+  Eigen::MatrixXd Jdot, dC_dr, dE_dr, dE_dx, A0, JW;
+  Eigen::VectorXd lam, lam_eff, a, b, c, u, mu, w, dq, dq0, y0, tmp;
   Eigen::VectorXd z0, rhs, lam0, dq_beta, beta_w, w_full;
   Eigen::Matrix<signed char, Eigen::Dynamic, 1> sat;
   Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt0;
@@ -26,33 +27,23 @@ void SolveWithFactor(const Eigen::Ref<const Eigen::MatrixXd>& L, Eigen::VectorXd
   L.triangularView<Eigen::Lower>().adjoint().solveInPlace(b);
 }
 
-// Stacked task Jacobian of the controller's tasks at q (forward kinematics into data).
-void StackedJacobian(const Controller& c, const LinkedObjects* links, Data& data,
-                     const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::MatrixXd& J, Eigen::VectorXd& xs) {
-  ForwardKinematics(c.model(), data, q);
+// out += s · J̇(v)ᵀ w at the state in ws.data (forward kinematics at q_t), J̇(v) of the stacked
+// task Jacobian in closed form (Task::JacobianDerivative): one velocity pass over the tree and
+// one derivative per task, no forward kinematics.
+void AddJdotTransposeTimes(const Controller& c, const LinkedObjects* links, Workspace& ws,
+                           const Eigen::Ref<const Eigen::VectorXd>& v, const Eigen::Ref<const Eigen::VectorXd>& w,
+                           double s, Eigen::VectorXd& out) {
+  if (w.size() == 0 || v.isZero(0.0)) return;
+  ComputeMotion(c.model(), *ws.data, v, *ws.motion);
   const auto& tasks = c.tasks();
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     const int o = c.task_offset(static_cast<int>(i)), d = tasks[i]->dim();
-    tasks[i]->Compute(c.model(), data, links, xs.segment(o, d), J.middleRows(o, d));
+    tasks[i]->JacobianDerivative(c.model(), *ws.data, *ws.motion, links, ws.Jdot.middleRows(o, d), ws.scratch);
   }
+  out.noalias() += s * (ws.Jdot.transpose() * w);
 }
 
-// out += s · J̇(v)ᵀ w, J̇(v) by central differences of J along v.
-void AddJdotTransposeTimes(const Controller& c, const LinkedObjects* links, Workspace& ws,
-                           const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v,
-                           const Eigen::Ref<const Eigen::VectorXd>& w, double s, Eigen::VectorXd& out) {
-  const double norm = v.norm();
-  if (norm == 0.0 || w.size() == 0) return;
-  const double h = kDirectionalStep;
-  ws.qp = q + (h / norm) * v;
-  StackedJacobian(c, links, *ws.data, ws.qp, ws.Jp, ws.xs);
-  ws.qp = q - (h / norm) * v;
-  StackedJacobian(c, links, *ws.data, ws.qp, ws.Jm, ws.xs);
-  ws.Jp -= ws.Jm;
-  out.noalias() += (s * norm / (2.0 * h)) * (ws.Jp.transpose() * w);
-}
-
-// One IK step's vector–Jacobian product (header formula) for the seed Λ: adds (∂δq/∂q_t)ᵀ Λ to
+// One IK step's vector–Jacobian product (header formula) for the seed Λ, with ws.data at q_t: adds (∂δq/∂q_t)ᵀ Λ to
 // ws.mu and K·e_scale·(∂Err/∂r)ᵀ b to column t+1 of ws.dC_dr. The step is described by its
 // inverse metric Wd, Cholesky factor llt of A, y, δq, the factor e_scale on the task feedback,
 // the null-space rate alpha and (saturation, optional) the joints pinned at position bounds.
@@ -77,8 +68,8 @@ void StepAdjoint(const Controller& c, const LinkedObjects* links, const RolloutR
       if (code == -1 || code == 1) ws.mu[i] -= lam[i] - ws.tmp[i];
     }
   // dJ terms: J̇(u)ᵀ y − J̇(δq)ᵀ b.
-  AddJdotTransposeTimes(c, links, ws, r.q.col(t), ws.u, y, 1.0, ws.mu);
-  AddJdotTransposeTimes(c, links, ws, r.q.col(t), dq, ws.b, -1.0, ws.mu);
+  AddJdotTransposeTimes(c, links, ws, ws.u, y, 1.0, ws.mu);
+  AddJdotTransposeTimes(c, links, ws, dq, ws.b, -1.0, ws.mu);
   // de terms, per task block: e = K Err(r_{t+1}, x_t).
   ws.w.setZero(m);
   for (std::size_t i = 0; i < tasks.size(); ++i) {
@@ -92,7 +83,6 @@ void StepAdjoint(const Controller& c, const LinkedObjects* links, const RolloutR
   ws.mu.noalias() += J.transpose() * ws.w;
   // Null-space term: α ∇²H (c − a).
   if (!c.secondary_costs().empty() && alpha > 0) {
-    ForwardKinematics(c.model(), *ws.data, r.q.col(t));
     ws.tmp = alpha * (ws.c - ws.a);
     for (const auto& cost : c.secondary_costs()) cost->AddHessianTimes(c.model(), *ws.data, ws.tmp, ws.mu);
   }
@@ -110,19 +100,20 @@ void ReversePass(const Controller& c, const LinkedObjects* links, const RolloutR
     if (!cost->has_hessian())
       throw InputError(std::string("rollout adjoint: secondary cost '") + cost->name() +
                        "' has no Hessian-vector product; the exact gradient needs one");
-  if (!ws.data || static_cast<int>(ws.data->X_WB.size()) != model.num_bodies()) ws.data = std::make_unique<Data>(model);
-  if (ws.Jp.rows() != m || ws.Jp.cols() != n) {
-    ws.Jp.resize(m, n);
-    ws.Jm.resize(m, n);
+  if (!ws.data || static_cast<int>(ws.data->X_WB.size()) != model.num_bodies() || ws.data->q.size() != n) {
+    ws.data = std::make_unique<Data>(model);
+    ws.motion = std::make_unique<Motion>(model);
+  }
+  if (ws.Jdot.rows() != m || ws.Jdot.cols() != n) {
+    ws.Jdot.resize(m, n);
     ws.JW.resize(m, n);
     ws.A0.resize(m, m);
     ws.dE_dr.resize(m, m);
     ws.dE_dx.resize(m, m);
-    ws.xs.resize(m);
     ws.llt0 = Eigen::LLT<Eigen::MatrixXd, Eigen::Lower>(m);
     for (Eigen::VectorXd* v : {&ws.y0, &ws.rhs, &ws.beta_w, &ws.b, &ws.w}) v->resize(m);
     for (Eigen::VectorXd* v : {&ws.z0, &ws.lam0, &ws.dq_beta, &ws.lam, &ws.a, &ws.c, &ws.u, &ws.mu, &ws.dq, &ws.dq0,
-                               &ws.qp, &ws.tmp})
+                               &ws.tmp})
       v->resize(n);
     ws.sat.resize(n);
   }
@@ -150,6 +141,7 @@ void ReversePass(const Controller& c, const LinkedObjects* links, const RolloutR
     const auto L = r.cholesky.middleCols(static_cast<Eigen::Index>(t) * m, m);
     ws.dq = r.q.col(t + 1) - r.q.col(t);
     ws.mu.setZero(n);
+    ForwardKinematics(model, *ws.data, r.q.col(t));
     if (!scaled) {
       StepAdjoint(c, links, r, t, J, Wd, L, ws.lam, r.y.col(t), ws.dq, 1.0, alpha, saturated ? &ws.sat : nullptr, ws);
     } else {

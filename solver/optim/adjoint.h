@@ -25,13 +25,13 @@
 /// ds back. Only the switches themselves (a joint starting or stopping to saturate, the
 /// scaling joint changing) have no derivative.
 ///
-/// How J̇(v) is computed: by central differences of the stacked task Jacobian along v,
-/// (J(q + h v̂) − J(q − h v̂)) |v| / 2h with v̂ = v/|v| and h = 1e-6 (rad or m): truncation
-/// error O(h² J‴), round-off O(ε J / h) — two extra task Jacobian evaluations per direction,
-/// four per step. Measured on the shipped requests: 1e-11 relative for position tasks, 5e-9
-/// with the polar angles near their pole (where J‴ is large).
-/// It is not a closed-form second derivative; tests/optim/adjoint_test.cc compares the whole
-/// gradient with central differences over the via-points.
+/// How J̇(v) is computed: in closed form (Task::JacobianDerivative, model/kinematics_derivative.h),
+/// at the forward kinematics of q_t done once per step: one pass over the tree for the body
+/// velocities along v, then each task's derivative — no extra Jacobian evaluation and no
+/// difference step. (Until issue 11 it was central differences of the stacked task Jacobian,
+/// four task Jacobian evaluations per step.) tests/model/task_jacobian_test.cc checks every
+/// task kind's J̇ against central differences of its J; tests/optim/adjoint_test.cc compares the
+/// whole gradient with central differences over the via-points.
 #include "solver/optim/movement_problem.h"
 
 namespace motif::opt {

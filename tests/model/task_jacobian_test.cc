@@ -1,14 +1,18 @@
-// Every task descriptor's Jacobian against central finite differences of its value, in seeded
-// random configurations, on Baxter (when ../shared is present), on the bundled humanoid and on
+// Every task descriptor's Jacobian against central finite differences of its value, and its
+// closed-form derivative J̇(v) along a joint velocity against central differences of the Jacobian
+// along v (what the rollout adjoint used before J̇ had a closed form), in seeded random
+// configurations, on Baxter and H1 (when ../shared is present), on the bundled humanoid and on
 // a small robot with objects built here (relative and linked-object cases).
 #include "model/body_schema.h"
 #include "model/error.h"
 #include "model/kinematics.h"
+#include "model/kinematics_derivative.h"
 #include "model/tasks.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -69,6 +73,38 @@ FdResult CheckTask(const Model& model, const Task& task, const LinkedObjects* li
   return r;
 }
 
+// J̇(v) in closed form against (J(q + h v̂) − J(q − h v̂)) |v| / 2h, h = 1e-6, for a random v:
+// max |J̇ − J̇_fd| / (1 + max |J̇_fd|). Unusable where the value wraps or the Jacobian switches
+// branch (a pole) within the step.
+FdResult CheckTaskDerivative(const Model& model, const Task& task, const LinkedObjects* links,
+                             const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                             const std::function<bool(const Eigen::VectorXd&)>& usable) {
+  Data data(model);
+  ForwardKinematics(model, data, q);
+  Motion motion(model);
+  ComputeMotion(model, data, v, motion);
+  TaskScratch scratch;
+  Eigen::VectorXd x(task.dim()), xp(task.dim()), xm(task.dim());
+  Eigen::MatrixXd J(task.dim(), model.nq()), Jdot(task.dim(), model.nq());
+  task.Compute(model, data, links, x, J, scratch);
+  task.JacobianDerivative(model, data, motion, links, Jdot, scratch);
+  FdResult r;
+  if (!usable(x)) {
+    r.usable = false;
+    return r;
+  }
+  const double h = 1e-6, norm = v.norm();
+  Eigen::MatrixXd Jp(task.dim(), model.nq()), Jm(task.dim(), model.nq());
+  ForwardKinematics(model, data, q + (h / norm) * v);
+  task.Compute(model, data, links, xp, Jp, scratch);
+  ForwardKinematics(model, data, q - (h / norm) * v);
+  task.Compute(model, data, links, xm, Jm, scratch);
+  if (((xp - xm).array().abs() > M_PI).any()) r.usable = false;
+  const Eigen::MatrixXd Jdot_fd = (Jp - Jm) * (norm / (2 * h));
+  r.error = (Jdot - Jdot_fd).cwiseAbs().maxCoeff() / (1.0 + Jdot_fd.cwiseAbs().maxCoeff());
+  return r;
+}
+
 bool Always(const Eigen::VectorXd&) { return true; }
 bool EulerUsable(const Eigen::VectorXd& x) {
   return std::abs(x[1]) < 1.3 && std::abs(x[0]) < M_PI - 0.05 && std::abs(x[2]) < M_PI - 0.05;
@@ -114,6 +150,23 @@ void CheckAll(const Model& model, const std::vector<Case>& cases, const LinkedOb
                                << trial;
     }
     EXPECT_GE(used, 4) << "too few usable configurations for " << c.task->name();
+    // J̇(v) along random joint velocities (one per configuration, components in [−1, 1]).
+    int used_dot = 0;
+    double worst = 0.0;
+    for (int trial = 0; trial < 60 && used_dot < 8; ++trial) {
+      const Eigen::VectorXd q = RandomConfiguration(model, rng);
+      Eigen::VectorXd v(model.nq());
+      for (int i = 0; i < v.size(); ++i) v[i] = std::uniform_real_distribution<double>(-1.0, 1.0)(rng);
+      const FdResult r = CheckTaskDerivative(model, *c.task, links, q, v, c.usable);
+      if (!r.usable) continue;
+      ++used_dot;
+      worst = std::max(worst, r.error);
+      EXPECT_LT(r.error, 1e-6) << model.name() << " task " << c.task->name() << " (" << c.task->kind()
+                               << ") J̇ trial " << trial;
+    }
+    EXPECT_GE(used_dot, 4) << "too few usable configurations for J̇ of " << c.task->name();
+    std::printf("%s %-16s J̇ vs differences of J: %.1e (%d states)\n", model.name().c_str(), c.task->name().c_str(),
+                worst, used_dot);
   }
 }
 
@@ -197,6 +250,28 @@ TEST(TaskJacobian, Baxter) {
   CheckAll(m, AllKinds(m, BodyRef::Of(m.BodyIndex("left_gripper")), BodyRef::Of(m.BodyIndex("right_hand")),
                        BodyRef::Of(m.BodyIndex("head"))),
            nullptr, 4);
+}
+
+TEST(TaskJacobian, H1) {
+  const std::string path = std::string(MOTIF_SHARED_DIR) + "/robots/unitree_h1/h1.urdf";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not present";
+  const Model m = LoadUrdf(path);
+  CheckAll(m, AllKinds(m, BodyRef::Of(m.BodyIndex("left_elbow_link")), BodyRef::Of(m.BodyIndex("right_elbow_link")),
+                       BodyRef::Of(m.BodyIndex("torso_link"))),
+           nullptr, 6);
+}
+
+TEST(TaskJacobianDerivative, WrongSizesThrow) {
+  const Model m = TwoArmModel();
+  Data d(m);
+  ForwardKinematics(m, d, Eigen::VectorXd::Zero(m.nq()));
+  Motion motion(m);
+  EXPECT_THROW(ComputeMotion(m, d, Eigen::VectorXd::Zero(m.nq() + 1), motion), InputError);
+  ComputeMotion(m, d, Eigen::VectorXd::Ones(m.nq()), motion);
+  PositionTask t("p", BodyRef::Of(m.BodyIndex("left_hand")), BodyRef::World(), BodyRef::World());
+  TaskScratch scratch;
+  Eigen::MatrixXd wrong(2, m.nq());
+  EXPECT_THROW(t.JacobianDerivative(m, d, motion, nullptr, wrong, scratch), InputError);
 }
 
 TEST(TaskFeedback, EulerErrorIsUniqueAcrossWrap) {

@@ -108,8 +108,9 @@ class CollisionData {
 
 /// Distances of the given pairs (indices into cmodel.pairs(); all pairs in the overloads
 /// without `pairs`) at the body poses of `data` (after ForwardKinematics), into
-/// cdata.pair_results: exact, unless the bounding spheres of all its shape pairs are at least
-/// `cutoff` apart (then only that lower bound, exact = false). Within a body pair, a shape
+/// cdata.pair_results: exact, unless a lower bound of every one of its shape pairs (bounding
+/// spheres, or a separating axis: ShapeQuery::Distance) is at least `cutoff` (then only that
+/// bound, exact = false). Within a body pair, a shape
 /// pair whose bounding-sphere bound is not below the pair's minimum so far cannot be the
 /// minimum; its shape_results entry gets only the bound (exact = false).
 /// Throws InputError if `data` or `cdata` belong to another model or an index is out of range.
@@ -127,8 +128,9 @@ double ProximityPenalty(double d, double margin, double* dh = nullptr);
 /// Proximity cost H(q) = Σ h(d_k) over the shape pairs k of the given body pairs (all pairs
 /// without `pairs`), and adds its gradient ∂H/∂q = Σ h′(d_k) n_kᵀ (J_T(p_b) − J_T(p_a)) to
 /// `grad` (size nq; pass an empty vector to skip it). Summing over shape pairs instead of
-/// body-pair minima keeps H as smooth as h and the shape distances. Shape pairs whose
-/// bounding spheres are at least `margin` apart are skipped (their h is 0). Fills cdata's
+/// body-pair minima keeps H as smooth as h and the shape distances. Shape pairs with a lower
+/// bound of at least `margin` (bounding spheres or a separating axis) are skipped before the
+/// narrow phase (their h is 0). Fills cdata's
 /// results of the pairs it evaluates. Throws InputError for margin ≤ 0, a grad of the wrong
 /// size, or a mismatched model/data.
 double ProximityCost(const CollisionModel& cmodel, const Model& model, const Data& data, CollisionData& cdata,

@@ -111,6 +111,49 @@ void CenterHull(const void* obj, ccd_vec3_t* c) {
   ccdVec3Add(c, &h->pos);
 }
 
+// Half-width of shape s (pose X) projected on the world unit axis L: max over the shape's
+// points p of |L·(p − centre)|. Boxes, cylinders, spheres and capsules are symmetric about their
+// origin, so this is their support; a mesh gets its bounding radius about its origin.
+double ProjectedRadius(const CollisionShape& cs, const FclShape& fs, const Mat3& R, const Vec3& L) {
+  switch (cs.kind) {
+    case Geometry::Kind::kBox: {
+      const Vec3 l = R.transpose() * L;
+      return 0.5 * (fs.box->side.x() * std::abs(l.x()) + fs.box->side.y() * std::abs(l.y()) +
+                    fs.box->side.z() * std::abs(l.z()));
+    }
+    case Geometry::Kind::kCylinder: {
+      const double lz = std::abs(L.dot(R.col(2)));
+      return fs.cylinder->radius * std::sqrt(std::max(0.0, 1.0 - lz * lz)) + 0.5 * fs.cylinder->lz * lz;
+    }
+    case Geometry::Kind::kSphere:
+    case Geometry::Kind::kCapsule:
+      return fs.swept->radius + 0.5 * fs.swept->lz * std::abs(L.dot(R.col(2)));
+    case Geometry::Kind::kMesh:
+      break;
+  }
+  return cs.bounding_radius;
+}
+
+// The axes of shape s that can separate it from another (a box's three, the axis of a
+// cylinder or capsule); returns their number.
+int SeparatingAxes(const CollisionShape& cs, const Mat3& R, Vec3* axes) {
+  switch (cs.kind) {
+    case Geometry::Kind::kBox:
+      axes[0] = R.col(0);
+      axes[1] = R.col(1);
+      axes[2] = R.col(2);
+      return 3;
+    case Geometry::Kind::kCylinder:
+    case Geometry::Kind::kCapsule:
+      axes[0] = R.col(2);
+      return 1;
+    case Geometry::Kind::kSphere:
+    case Geometry::Kind::kMesh:
+      break;
+  }
+  return 0;
+}
+
 bool IsSwept(Geometry::Kind k) { return k == Geometry::Kind::kSphere || k == Geometry::Kind::kCapsule; }
 
 std::string ShapeName(const Model& model, int body, int geometry) {
@@ -461,9 +504,37 @@ void ShapeQuery::Distance(const Data& data, int sa, int sb, double cutoff, PairD
     r.p_WB = Xb.translation() - B.bounding_radius * r.normal;
     return;
   }
-  r.exact = true;
   const FclShape& fa = set_->fcl_->shapes[sa];
   const FclShape& fb = set_->fcl_->shapes[sb];
+  if (std::isfinite(cutoff) && cn > 1e-12) {
+    // A tighter bound before the narrow phase: for any unit axis L the gap between the shapes'
+    // projections, |L·c| − ρ_A(L) − ρ_B(L), is at most their distance. Tried on the centre
+    // line and on the shapes' own axes (the separating axes of two boxes' faces).
+    Vec3 axes[7];
+    axes[0] = c / cn;
+    int na = 1;
+    na += SeparatingAxes(A, Xa.linear(), axes + na);
+    na += SeparatingAxes(B, Xb.linear(), axes + na);
+    double gap = lower;
+    int best = -1;
+    for (int k = 0; k < na; ++k) {
+      const double g = std::abs(axes[k].dot(c)) - ProjectedRadius(A, fa, Xa.linear(), axes[k]) -
+                       ProjectedRadius(B, fb, Xb.linear(), axes[k]);
+      if (g > gap) {
+        gap = g;
+        best = k;
+      }
+    }
+    if (gap >= cutoff) {
+      r.exact = false;
+      r.distance = gap;
+      r.normal = axes[best].dot(c) >= 0 ? axes[best] : Vec3(-axes[best]);
+      r.p_WA = Xa.translation() + A.bounding_radius * r.normal;
+      r.p_WB = Xb.translation() - B.bounding_radius * r.normal;
+      return;
+    }
+  }
+  r.exact = true;
   const Geometry::Kind ka = A.kind, kb = B.kind;
   if (IsSwept(ka) && IsSwept(kb)) {
     double d = 0.0;

@@ -87,8 +87,10 @@ struct PairDistance {
   Vec3 p_WB = Vec3::Zero();           ///< nearest point on body_b's shape, world
   Vec3 normal = Vec3::UnitX();        ///< unit, (p_WB − p_WA)/distance: from A towards B
   int shape_pair = -1;                ///< the shape pair that attains it (body pairs)
-  /// false: the shapes' bounding spheres are farther apart than the query's cutoff, so only
-  /// the lower bound `distance` was computed (points are then the sphere centres' projections).
+  /// false: a lower bound of the distance (the bounding spheres', or the gap of the shapes'
+  /// projections on a separating axis) is at least the query's cutoff, so only that bound
+  /// `distance` was computed (points are then the shape centres moved by their bounding radii
+  /// along `normal`).
   bool exact = false;
 };
 
@@ -144,8 +146,9 @@ class ShapeQuery {
   const Iso3& Pose(const Data& data, int s);
   /// Lower bound of the distance of shapes sa and sb from their bounding spheres.
   double Bound(const Data& data, int sa, int sb);
-  /// Signed distance of shapes sa and sb into r (all fields but shape_pair). If the bounding
-  /// spheres are at least `cutoff` apart, only that bound (exact = false).
+  /// Signed distance of shapes sa and sb into r (all fields but shape_pair). If a lower bound
+  /// is at least `cutoff` (first the bounding spheres; for a finite cutoff then the projections
+  /// on the centre line and on the shapes' own axes), only that bound (exact = false).
   void Distance(const Data& data, int sa, int sb, double cutoff, PairDistance& r);
 
  private:

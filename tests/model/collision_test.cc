@@ -14,9 +14,11 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <new>
 #include <random>
 
@@ -1023,6 +1025,52 @@ TEST(CollisionHumanoid, DefaultSceneGradientAndPairs) {
     EXPECT_EQ(g_allocations.load(), 0);
   }
   EXPECT_GE(checked, 6);
+}
+
+TEST(CollisionHumanoid, SeparatingAxisBoundCullsAndNeverExceedsTheDistance) {
+  // ShapeQuery::Distance with a finite cutoff returns a bound (exact = false) only if that bound
+  // is at least the cutoff and at most the true distance; a shape pair closer than the cutoff
+  // is always computed exactly. The separating-axis bound culls pairs the bounding spheres let
+  // through.
+  Model m = LoadUrdf(DefaultRobotPath());
+  const Scene scene = LoadScene(SceneDirectory() + "/stack_obstacle.json");
+  AddScene(m, scene);
+  const CollisionModel cm(m);
+  CollisionData cd(cm);
+  ShapeQuery& query = cd.narrow_phase;
+  Data data(m);
+  std::mt19937 rng(11);
+  int culled_by_axes = 0, near = 0, checked = 0;
+  for (int trial = 0; trial < 6; ++trial) {
+    Eigen::VectorXd q = trial == 0 ? SceneStartConfiguration(m, scene) : RandomConfiguration(m, rng);
+    if (trial > 0) q.head(3) *= 0.1;  // keep the base near the table
+    ForwardKinematics(m, data, q);
+    for (const double cutoff : {0.02, 0.06, 0.1}) {
+      for (const ShapePair& sp : cm.shape_pairs()) {
+        query.NewQuery();
+        PairDistance exact, r;
+        query.Distance(data, sp.shape_a, sp.shape_b, std::numeric_limits<double>::infinity(), exact);
+        query.Distance(data, sp.shape_a, sp.shape_b, cutoff, r);
+        ASSERT_TRUE(exact.exact);
+        ++checked;
+        if (exact.distance < cutoff) {
+          ++near;
+          EXPECT_TRUE(r.exact) << "shape pair " << sp.shape_a << "-" << sp.shape_b << " at " << exact.distance;
+        }
+        if (r.exact) {
+          EXPECT_NEAR(r.distance, exact.distance, 1e-12);
+        } else {
+          EXPECT_GE(r.distance, cutoff);
+          EXPECT_LE(r.distance, exact.distance + 1e-9) << "shape pair " << sp.shape_a << "-" << sp.shape_b;
+          if (query.Bound(data, sp.shape_a, sp.shape_b) < cutoff) ++culled_by_axes;
+        }
+      }
+    }
+  }
+  std::printf("%d shape-pair queries, %d closer than the cutoff, %d culled by a separating axis\n", checked, near,
+              culled_by_axes);
+  EXPECT_GT(near, 0);
+  EXPECT_GT(culled_by_axes, 0);
 }
 
 TEST(CollisionHumanoid, CarryCupAndTray) {

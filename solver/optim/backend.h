@@ -30,7 +30,8 @@
 /// Ipopt's own test is on the scaled gradient, which a rollout cost with switches may never
 /// meet), iteration limit, time
 /// limit, stalled (the backend stopped because round-off limited its progress before its
-/// convergence test passed: NLopt's ROUNDOFF_LIMITED; the result is the best point found and
+/// convergence test passed: NLopt's ROUNDOFF_LIMITED, Ipopt's Search_Direction_Becomes_Too_Small;
+/// the result is the best point found and
 /// may be near an optimum, but nothing says it is), failed (the backend gave up, or the
 /// problem returned a non-finite cost or gradient, NonFiniteCost, which ends the solve at
 /// once). Non-convergence is a status, never an

@@ -292,6 +292,12 @@ SolveResult SolveIpopt(Problem& problem, const Eigen::VectorXd& x0, const Solver
         r.status = SolveStatus::kIterationLimit;
         r.message = "Ipopt: maximum number of iterations exceeded";
         break;
+      case Ipopt::Search_Direction_Becomes_Too_Small:
+        // Ipopt could not make progress any more (its step is below round-off relative to x):
+        // the best point, possibly near an optimum, but its convergence test did not pass.
+        r.status = SolveStatus::kStalled;
+        r.message = "Ipopt: search direction becomes too small";
+        break;
       case Ipopt::Maximum_CpuTime_Exceeded:
         r.status = SolveStatus::kTimeLimit;
         r.message = "Ipopt: maximum CPU time exceeded";

@@ -55,6 +55,38 @@ ControllerOptions ExecutionControllerOptions() {
   return o;
 }
 
+// The execution's own controllers (reach, place, retract) with the IK metric of the movement's:
+// the robot description's joint weights, its locked joints and the request's "lock" held still.
+ControllerOptions ExecutionControllerOptions(const MovementSession& s) {
+  ControllerOptions o = ExecutionControllerOptions();
+  o.ik.weights = s.problem->setup().controller->options().ik.weights;
+  return o;
+}
+
+// How the robot description says the hand with grasp frame `carrier` reaches (kPose for a body
+// that is no hand of the description).
+movement::HandReach ReachMode(const MovementSession& s, int carrier) {
+  for (const movement::HandDescription& h : s.movement->spec().robot->description.hands)
+    if (s.model->FindBody(h.grasp_frame) == carrier) return h.reach;
+  return movement::HandReach::kPose;
+}
+
+// The orientation part of a hand's task: its Euler angles in the world (3-D), or, for a hand
+// whose description says "position_axis", the angle between its approach axis z and the axis
+// `axis_R` of `reference` (1-D, target 0; the turn about z is left free, as in the movement
+// layer's preparatory reach).
+std::shared_ptr<const Task> HandOrientationTask(const MovementSession& s, int carrier, BodyRef reference, const Vec3& axis_R) {
+  const std::string hn = s.model->body(carrier).name;
+  if (ReachMode(s, carrier) == movement::HandReach::kPositionAxis)
+    return std::make_shared<InclinationTask>(hn + "_axis", BodyRef::Of(carrier), reference, Vec3::UnitZ(), axis_R);
+  return std::make_shared<EulerTask>(hn + "_orientation", BodyRef::Of(carrier), BodyRef::World());
+}
+// The target of HandOrientationTask for the hand's rotation R_W (world): Euler angles, or 0.
+Eigen::VectorXd HandOrientationTarget(const Task& task, const Eigen::Matrix3d& R_W) {
+  if (task.dim() == 1) return Eigen::VectorXd::Zero(1);
+  return EulerTask::FromRotation(R_W);
+}
+
 // The hand proper of a carrier frame: its nearest ancestor (itself included) hanging by a
 // moving joint, e.g. left_grasp → left_hand (the wrist roll link).
 int HandLink(const Model& model, int carrier) {
@@ -523,7 +555,7 @@ void Runner::LeaveLeaf() {
 
 std::unique_ptr<Controller> Runner::ReachController(const ChartNode& n, std::function<Eigen::MatrixXd()>* targets,
                                                     std::vector<double>* times_out) {
-  auto c = std::make_unique<Controller>(model_, ExecutionControllerOptions());
+  auto c = std::make_unique<Controller>(model_, ExecutionControllerOptions(s_));
   c->AddSecondaryCost(LimitCostWithout(model_, grippers_));
   std::vector<std::pair<int, int>> hands;  // (object, carrier) in the node's order
   for (const std::string& o : n.objects) {
@@ -536,11 +568,16 @@ std::unique_ptr<Controller> Runner::ReachController(const ChartNode& n, std::fun
   }
   const bool pos = n.HasTask("hand_position"), rot = n.HasTask("hand_orientation");
   std::vector<std::shared_ptr<const Task>> tasks;
+  std::vector<int> rot_dim;  // per hand: 3 (Euler angles) or 1 (approach axis, "position_axis")
   for (const auto& [object, carrier] : hands) {
     const std::string hn = model_.body(carrier).name;
     if (pos)
       tasks.push_back(std::make_shared<PositionTask>(hn + "_position", BodyRef::Of(carrier), BodyRef::World(), BodyRef::World()));
-    if (rot) tasks.push_back(std::make_shared<EulerTask>(hn + "_orientation", BodyRef::Of(carrier), BodyRef::World()));
+    rot_dim.push_back(0);
+    if (rot) {
+      tasks.push_back(HandOrientationTask(s_, carrier, BodyRef::Of(object), model_.body(object).X_BGrasp->linear().col(2)));
+      rot_dim.back() = tasks.back()->dim();
+    }
   }
   c->SetTasks(tasks);
   c->Reset(q_meas_, qdot_meas_);
@@ -566,9 +603,11 @@ std::unique_ptr<Controller> Runner::ReachController(const ChartNode& n, std::fun
   const std::vector<std::string> via = n.via;
   const ExecuteOptions& o = o_;
   const Model* model = &model_;
-  *targets = [this, hands, lift, via, pos, rot, &o, model] {
-    const int per = 3 * (pos + rot);
-    Eigen::MatrixXd t(per * static_cast<int>(hands.size()), via.size());
+  *targets = [this, hands, lift, via, pos, rot_dim, &o, model] {
+    int rows = 0;
+    for (int d : rot_dim) rows += 3 * pos + d;
+    Eigen::MatrixXd t = Eigen::MatrixXd::Zero(rows, via.size());  // an approach axis' target: 0
+    int first = 0;
     for (size_t h = 0; h < hands.size(); ++h) {
       const auto& [object, carrier] = hands[h];
       const Iso3 X_WG = ObjectPose(object) * *model->body(object).X_BGrasp;
@@ -577,10 +616,11 @@ std::unique_ptr<Controller> Runner::ReachController(const ChartNode& n, std::fun
         Vec3 p = X_WG.translation();
         if (via[k] == "lift") p = lift[h];
         if (via[k] == "pregrasp") p = X_WG.translation() - o.pregrasp_distance * X_WG.linear().col(2) + o.pregrasp_lift * Vec3::UnitZ();
-        int row = per * static_cast<int>(h);
+        int row = first;
         if (pos) t.block<3, 1>(row, k) = p, row += 3;
-        if (rot) t.block<3, 1>(row, k) = euler;
+        if (rot_dim[h] == 3) t.block<3, 1>(row, k) = euler;
       }
+      first += 3 * pos + rot_dim[h];
     }
     return t;
   };
@@ -590,10 +630,10 @@ std::unique_ptr<Controller> Runner::ReachController(const ChartNode& n, std::fun
     std::vector<std::pair<std::string, Eigen::VectorXd>> named;
     int row = 0;
     for (size_t i = 0; i < tasks.size(); ++i) {
-      const bool orientation = dynamic_cast<const EulerTask*>(tasks[i].get()) != nullptr;
+      const bool orientation = dynamic_cast<const PositionTask*>(tasks[i].get()) == nullptr;
       // At the lift the orientation is left as it is (unspecified: the current value).
-      if (!(orientation && via[k] == "lift")) named.emplace_back(tasks[i]->name(), t.block(row, k, 3, 1));
-      row += 3;
+      if (!(orientation && via[k] == "lift")) named.emplace_back(tasks[i]->name(), t.block(row, k, tasks[i]->dim(), 1));
+      row += tasks[i]->dim();
     }
     points.push_back(c->MakeViaPoint(times[k], named));
   }
@@ -853,7 +893,7 @@ void Runner::StartPlace(const ChartNode& n) {
     active_.duration = 0.0;
     return;
   }
-  auto c = std::make_unique<Controller>(model_, ExecutionControllerOptions());
+  auto c = std::make_unique<Controller>(model_, ExecutionControllerOptions(s_));
   c->AddSecondaryCost(LimitCostWithout(model_, grippers_));
   if (o_.null_space_collision && !s_.clearance_pairs.empty())
     c->AddSecondaryCost(std::make_shared<CollisionCost>(*s_.collision, r.margin, 1.0, s_.clearance_pairs));
@@ -861,8 +901,11 @@ void Runner::StartPlace(const ChartNode& n) {
   std::vector<std::shared_ptr<const Task>> tasks;
   if (n.HasTask("hand_position"))
     tasks.push_back(std::make_shared<PositionTask>(hn + "_position", BodyRef::Of(l2_carrier), BodyRef::World(), BodyRef::World()));
+  const Iso3 X_2H = world_->BodyPose(l2_).inverse() * world_->BodyPose(l2_carrier);
+  const Iso3 X_WH = reference_pose_[l2_] * X_2H;  // the hand where L2 stands at its place
+  std::shared_ptr<const Task> orientation;
   if (n.HasTask("hand_orientation"))
-    tasks.push_back(std::make_shared<EulerTask>(hn + "_orientation", BodyRef::Of(l2_carrier), BodyRef::World()));
+    tasks.push_back(orientation = HandOrientationTask(s_, l2_carrier, BodyRef::World(), X_WH.linear().col(2)));
   // L1 stays on L2: the movement's own L1-in-L2 task at the primitive's final mean, its
   // orientation task (if any) at its current value.
   const Controller& session_controller = *s_.problem->setup().controller;
@@ -876,16 +919,13 @@ void Runner::StartPlace(const ChartNode& n) {
   c->Reset(q_meas_, world_->JointVelocities());
   const learning::Primitive& prim = r.primitive;
   const Eigen::VectorXd l1_goal = prim.mean.row(prim.steps() - 1).head(3).transpose();
-  const Iso3 X_2H = world_->BodyPose(l2_).inverse() * world_->BodyPose(l2_carrier);
-  const Iso3 X_WH = reference_pose_[l2_] * X_2H;  // the hand where L2 stands at its place
-  const Vec3 euler = EulerTask::FromRotation(X_WH.linear());
   const Vec3 down = X_WH.translation() + o_.place_height * Vec3::UnitZ();
   const Vec3 above = X_WH.translation() + o_.place_lift * Vec3::UnitZ();
   const std::string l1_name = session_controller.tasks()[0]->name();
   auto targets = [&](const Vec3& p) {
     std::vector<std::pair<std::string, Eigen::VectorXd>> named;
     if (n.HasTask("hand_position")) named.emplace_back(hn + "_position", p);
-    if (n.HasTask("hand_orientation")) named.emplace_back(hn + "_orientation", euler);
+    if (orientation) named.emplace_back(orientation->name(), HandOrientationTarget(*orientation, X_WH.linear()));
     if (l1_task) named.emplace_back(l1_name, l1_goal);
     return named;
   };
@@ -902,7 +942,7 @@ void Runner::StartRetract(const ChartNode& n) {
     active_.duration = 0.0;
     return;
   }
-  auto c = std::make_unique<Controller>(model_, ExecutionControllerOptions());
+  auto c = std::make_unique<Controller>(model_, ExecutionControllerOptions(s_));
   c->AddSecondaryCost(LimitCostWithout(model_, grippers_));
   std::vector<std::shared_ptr<const Task>> tasks;
   std::vector<std::pair<std::string, Eigen::VectorXd>> named, named_back;
@@ -916,9 +956,9 @@ void Runner::StartRetract(const ChartNode& n) {
       named.emplace_back(hn + "_position", Vec3(back + o_.retract_lift * Vec3::UnitZ()));
     }
     if (n.HasTask("hand_orientation")) {
-      tasks.push_back(std::make_shared<EulerTask>(hn + "_orientation", BodyRef::Of(carrier), BodyRef::World()));
-      named_back.emplace_back(hn + "_orientation", EulerTask::FromRotation(X.linear()));
-      named.emplace_back(hn + "_orientation", EulerTask::FromRotation(X.linear()));
+      tasks.push_back(HandOrientationTask(s_, carrier, BodyRef::World(), X.linear().col(2)));
+      named_back.emplace_back(tasks.back()->name(), HandOrientationTarget(*tasks.back(), X.linear()));
+      named.emplace_back(tasks.back()->name(), HandOrientationTarget(*tasks.back(), X.linear()));
     }
   }
   c->SetTasks(tasks);
@@ -1097,8 +1137,13 @@ json Runner::Run(const Eigen::MatrixXd& vias) {
     if (o.role == SceneRole::kObstacle || (o.role == SceneRole::kObject && b != l1_ && b != l2_ && !carried.count(b))) obstacles_.insert(b);
   }
 
-  // Start: the scene as it is, the scene's q0 (or the request's q0 with L1 already held).
-  Eigen::VectorXd q0 = SceneStartConfiguration(model_, r.scene);
+  // Start: the scene as it is, the scene's q0 over the description's rest posture (as the
+  // movement layer's start), or the request's q0 with L1 already held.
+  Scene start_scene;
+  start_scene.source = r.scene.source;
+  start_scene.q0 = r.scene.q0;
+  for (const auto& [j, v] : s_.movement->spec().robot->description.rest_posture) start_scene.q0.emplace(j, v);
+  Eigen::VectorXd q0 = SceneStartConfiguration(model_, start_scene);
   if (r.have_q0)
     q0 = s_.q_start;
   else

@@ -2,9 +2,11 @@
 
 #include "model/error.h"
 #include "model/json_input.h"
+#include "model/kinematics.h"
 #include "model/scene.h"
 #include "service/batch/generate.h"
 #include "service/dds/client.h"
+#include "solver/movement/robot_description.h"
 #include "service/plot/svg_plot.h"
 #include "solver/learning/demonstrations.h"
 #include "solver/learning/learn.h"
@@ -21,6 +23,7 @@
 #include <fstream>
 #include <optional>
 #include <random>
+#include <set>
 #include <sstream>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -99,10 +102,13 @@ std::string SelfExe() {
 // A `motif serve` child for the run; SIGTERM (then SIGKILL) when it goes out of scope.
 class ServerProcess {
  public:
-  ServerProcess(int domain, const std::string& log, const std::string& motif) {
+  // `robot`: the request's robot (description or URDF path; empty or the bundled humanoid's:
+  // the server's default), served as `--robot NAME=PATH` under the name the client sends.
+  ServerProcess(int domain, const std::string& log, const std::string& motif, const std::string& robot = "") {
     const std::string exe = motif.empty() ? SelfExe() : motif;
     const std::string d = std::to_string(domain), id = "experiment-" + std::to_string(getpid());
     std::vector<std::string> args{exe, "serve", "--domain", d, "--workers", "1", "--id", id};
+    if (const std::string name = dds::RobotName(robot); !name.empty()) args.insert(args.end(), {"--robot", name + "=" + robot});
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -215,6 +221,27 @@ void WritePlots(const json& record, const json& outcome, const fs::path& dir, co
   }
 }
 
+// The joint the look pans (execute.h PerceptionOptions::scan_joint): from the description's head
+// camera up, the first joint that turns about a vertical axis (within 25° at the start) and is
+// neither a base joint nor locked: head_pan on the humanoid and on Baxter; none ("") if no such.
+std::string ScanJoint(const MovementSession& s) {
+  const movement::Robot& robot = *s.movement->spec().robot;
+  const Model& m = *s.model;
+  std::set<std::string> skip(robot.description.base_joints.begin(), robot.description.base_joints.end());
+  skip.insert(robot.description.locked_joints.begin(), robot.description.locked_joints.end());
+  skip.insert(s.request.lock.begin(), s.request.lock.end());
+  Data d(m);
+  ForwardKinematics(m, d, s.q_start);
+  for (int b = m.FindBody(robot.description.head_camera); b > 0; b = m.body(b).parent) {
+    const Joint& j = m.body(b).joint;
+    if (!j.moving() || j.type == JointType::kPrismatic || j.q_index < 0 || !j.mimic_of.empty()) continue;
+    const std::string& name = m.coordinate(j.q_index).name;
+    if (skip.count(name)) continue;
+    if (std::abs((d.X_WB[b].linear() * j.axis).z()) > std::cos(25.0 * M_PI / 180.0)) return name;
+  }
+  return "";
+}
+
 // 4-5. The controller executes the chart for `request` with the server(s) of `client`; the
 // imitation's request goes out at the reach. Writes DIR/report.json (and, when `full`,
 // record.json and the plots). `server` (may be null) is stopped when the execution has ended.
@@ -284,7 +311,9 @@ json RunChart(const ExperimentOptions& o, const StateChart& chart, const Movemen
         c.why = "answer of server " + answer->server_id + ", status " + status;
         return c;
       } catch (const InputError& e) {
-        answer_note = "the answer (status " + status + ") has no usable via-points: " + e.what() + "; ";
+        const std::string message = answer->result.value("message", "");
+        answer_note = "the answer (status " + status + (message.empty() ? "" : ": " + message) +
+                      ") has no usable via-points: " + e.what() + "; ";
       }
     }
     char clear[320];
@@ -335,6 +364,10 @@ json RunChart(const ExperimentOptions& o, const StateChart& chart, const Movemen
   ExecuteOptions eo;
   eo.confirm_critical = o.yes;
   eo.perception.enabled = o.perception || !o.tutor_shake.empty();
+  if (eo.perception.enabled) {  // the robot's own camera and head (CheckRobot said it has a camera)
+    eo.perception.camera_body = session->movement->spec().robot->description.head_camera;
+    eo.perception.scan_joint = ScanJoint(*session);
+  }
   for (const std::string& s : o.tutor_shake) eo.perception.excite.emplace_back(s, 1.0);
   eo.perturbations = o.perturbations;
   json record;
@@ -417,6 +450,46 @@ Prepared Prepare(const ExperimentOptions& o) {
           LoadChart(o.chart.empty() ? ShippedChartPath(o.name == "bimanual" ? "bimanual" : o.hand) : o.chart)};
 }
 
+// --robot: the description's path, absolute (the server child reads the same file).
+std::string RobotFile(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw InputError("--robot: cannot read '" + path + "' (expected a robot description file)");
+  return fs::absolute(path).lexically_normal().string();
+}
+
+// --robot without --scene: the experiment's scene placed for that robot (experiment.h), or ""
+// for the bundled humanoid (the experiment's own scene).
+std::string RobotScenePath(const std::string& robot_file, const Definition& def) {
+  const std::string name = SharedRobot(robot_file)->description.name;
+  if (name == "humanoid") return "";
+  std::string experiment = def.name;
+  std::replace(experiment.begin(), experiment.end(), '-', '_');
+  const std::string path = ScenePath(name + "_" + experiment);
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec))
+    throw InputError("--robot: no scene of the experiment \"" + def.name + "\" for robot '" + name + "': expected " + path +
+                     " (or give --scene)");
+  return path;
+}
+
+// What the experiment needs of the robot, checked before anything runs: every hand the chart
+// grasps with (a hand of the description, or a body of a bare URDF), and a head camera for
+// perception.
+void CheckRobot(const ExperimentOptions& o, const StateChart& chart, const MovementRequest& request) {
+  const auto robot = SharedRobot(request.robot);
+  const movement::RobotDescription& d = robot->description;
+  const std::string what = "robot '" + d.name + "' (" + (d.source.empty() ? request.robot : d.source) + ")";
+  std::string hands;
+  for (const movement::HandDescription& h : d.hands) hands += (hands.empty() ? "\"" : ", \"") + h.name + "\"";
+  for (const auto& [linked, hand] : chart.hands)
+    if (!d.FindHand(hand) && (!d.hands.empty() || robot->model.FindBody(hand) < 0))
+      throw InputError((o.robot.empty() ? std::string("experiment: ") : std::string("--robot: ")) + what +
+                       " has no hand \"" + hand + "\", which the chart \"" + chart.name + "\" grasps " + linked +
+                       " with (its hands: " + (hands.empty() ? std::string("none") : hands) + ")");
+  if ((o.perception || !o.tutor_shake.empty()) && d.head_camera.empty())
+    throw InputError("--perception: " + what + " has no head camera (\"head_camera\" in its description)");
+}
+
 }  // namespace
 
 json RunExperiment(const ExperimentOptions& o) {
@@ -436,9 +509,13 @@ json RunExperiment(const ExperimentOptions& o) {
     request = LoadRequest(o.request);
   }
   request.hand = o.hand;
-  if (!o.robot.empty()) request.robot = o.robot;
-  if (!o.scene.empty()) request.scene = LoadScene(o.scene);
+  if (!o.robot.empty()) request.robot = RobotFile(o.robot);
+  if (!o.scene.empty())
+    request.scene = LoadScene(o.scene);
+  else if (!o.robot.empty() && o.request.empty())
+    if (const std::string path = RobotScenePath(request.robot, *def); !path.empty()) request.scene = LoadScene(path);
   if (!o.solver.empty()) UseBackend(request, o.solver);
+  CheckRobot(o, chart, request);
   auto session = BuildSession(request);  // validates the request; names of the joints
 
   // 3. The server.
@@ -448,7 +525,8 @@ json RunExperiment(const ExperimentOptions& o) {
   // meet on one domain share their servers, which answer each its own requests.
   const int domain = o.domain >= 0 ? o.domain : 220 + static_cast<int>(getpid() % 10);
   std::unique_ptr<ServerProcess> server;
-  if (o.domain < 0 && o.start_server) server = std::make_unique<ServerProcess>(domain, (dir / "serve.log").string(), o.motif_exe);
+  if (o.domain < 0 && o.start_server)
+    server = std::make_unique<ServerProcess>(domain, (dir / "serve.log").string(), o.motif_exe, request.robot);
   dds::ClientOptions co;
   co.domain = domain;
   dds::Client client(co);
@@ -524,10 +602,11 @@ json RunSweep(const ExperimentOptions& o) {
   base.name = o.name;
   base.primitive = primitive;
   base.hand = o.hand;
-  if (!o.robot.empty()) base.robot = o.robot;
+  if (!o.robot.empty()) base.robot = RobotFile(o.robot);
   if (!o.solver.empty()) UseBackend(base, o.solver);
   json base_scene;
   std::string scene_path = o.scene;
+  if (scene_path.empty() && !o.robot.empty()) scene_path = RobotScenePath(base.robot, *def);
   if (scene_path.empty()) {
     const json rq = LoadJsonFile(request_path, "request");
     if (rq["scene"].is_string())
@@ -538,7 +617,14 @@ json RunSweep(const ExperimentOptions& o) {
   if (!scene_path.empty()) base_scene = LoadJsonFile(scene_path, "scene file");
   if (!base_scene.is_object() || !base_scene.contains("objects") || !base_scene["objects"].is_array())
     throw InputError((scene_path.empty() ? std::string("scene") : scene_path) + ": expected a scene with \"objects\"");
+  // The start posture the variations perturb: the scene's q0 over the description's rest
+  // posture (the start of the movement and of the execution); the locked joints stay at it.
+  const movement::RobotDescription& description = SharedRobot(base.robot)->description;
+  if (!description.rest_posture.empty() && !base_scene.contains("robot")) base_scene["robot"] = json::object();
+  for (const auto& [j, v] : description.rest_posture)
+    if (!base_scene["robot"].contains("q0") || !base_scene["robot"]["q0"].contains(j)) base_scene["robot"]["q0"][j] = v;
   base.scene = ParseScene(base_scene.dump(), scene_path.empty() ? "scene" : scene_path);
+  CheckRobot(o, chart, base);
   const auto base_session = BuildSession(base);  // validates; the robot's joints for the posture
 
   // One server for the sweep.
@@ -546,7 +632,8 @@ json RunSweep(const ExperimentOptions& o) {
     setenv("CYCLONEDDS_URI", ("file://" + std::string(MOTIF_SERVICE_DIR) + "/dds/cyclonedds-loopback.xml").c_str(), 1);
   const int domain = o.domain >= 0 ? o.domain : 220 + static_cast<int>(getpid() % 10);
   std::unique_ptr<ServerProcess> server;
-  if (o.domain < 0 && o.start_server) server = std::make_unique<ServerProcess>(domain, (dir / "serve.log").string(), o.motif_exe);
+  if (o.domain < 0 && o.start_server)
+    server = std::make_unique<ServerProcess>(domain, (dir / "serve.log").string(), o.motif_exe, base.robot);
   dds::ClientOptions co;
   co.domain = domain;
   dds::Client client(co);
@@ -581,6 +668,13 @@ json RunSweep(const ExperimentOptions& o) {
     std::snprintf(name, sizeof name, "run_%03d", i);
     for (; attempt < go.max_attempts && !valid; ++attempt) {
       scene = batch::DrawSceneVariation(base_scene, *base_session->model, go, rng, &drawn);
+      for (const std::string& j : description.locked_joints) {
+        const json held = base_scene.contains("robot") && base_scene["robot"].contains("q0") && base_scene["robot"]["q0"].contains(j)
+                              ? base_scene["robot"]["q0"][j]
+                              : json(0.0);
+        scene["robot"]["q0"][j] = held;
+        if (drawn.contains("q0") && drawn["q0"].contains(j)) drawn["q0"][j] = held;
+      }
       if (const std::string pair = batch::SceneOverlap(scene); !pair.empty()) {
         why = "objects overlap: " + pair;
         continue;

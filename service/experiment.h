@@ -59,7 +59,22 @@ struct ExperimentOptions {
   std::string chart;           ///< chart file instead of the shipped one
   std::string solver;          ///< backend instead of the request's
   std::string request;         ///< a request file instead of the experiment's (no learning: its primitive)
-  std::string robot;           ///< robot description instead of the request's
+  /// Robot description instead of the request's (`--robot`): the same primitive, learnt on the
+  /// humanoid's demonstrations, run on that robot. Its scene, unless `scene` is given: the
+  /// experiment's scene placed for it, model/assets/scenes/<description's "name">_<experiment
+  /// name with '_' for '-'>.json (baxter_stack.json, h1_stack_obstacle.json; the description
+  /// named "humanoid" keeps the experiment's own scene); none there is an InputError. Checked
+  /// before anything runs (InputError naming the thing): every hand the chart grasps with is a
+  /// hand of the description; perception needs its "head_camera". What the execution takes
+  /// from the description (execute.cc): the hands' grasp frames and "reach" ("position_axis":
+  /// the reach and the retract steer the approach axis, not the whole orientation), the IK
+  /// weights and locked joints for every controller, the rest posture under the scene's q0,
+  /// the head camera and the joint the look pans (the first joint above the camera that turns
+  /// about a vertical axis and is neither a base joint nor locked; none: no pan). The grasp is
+  /// the Bullet fixed constraint for every robot (no finger joints are closed), so a robot
+  /// without fingers (H1) grasps by the constraint alone. The server started for the run
+  /// serves the robot (`motif serve --robot NAME=PATH`); an existing one on `domain` must.
+  std::string robot;
   bool start_server = true;    ///< start a server when domain < 0 (the controller node does not)
   std::string motif_exe;       ///< the `motif` executable for the server (empty: this process's)
   std::string out = "experiment";
@@ -95,7 +110,9 @@ nlohmann::json RunExperiment(const ExperimentOptions& options);
 /// Variation i draws from std::mt19937(S·1000003 + i) exactly as `motif bench-gen` does
 /// (service/batch/generate.h, its default ranges): L1, L2 and the other objects x, y ± 0.04 m;
 /// obstacles x, y ± 0.03 m, yaw ± 0.35 rad, horizontal size and height × [0.8, 1.2] each; every
-/// revolute joint of the start posture ± 0.1 rad (clipped into its limits). A draw whose objects
+/// revolute joint of the start posture (the scene's q0 over the robot description's rest
+/// posture; the description's locked joints are not varied) ± 0.1 rad (clipped into its
+/// limits). A draw whose objects
 /// overlap or whose request cannot be built (e.g. the preparatory reach does not reach) is
 /// redrawn, up to 50 times.
 /// Writes DIR/run_<iii>/{scene.json, report.json}, DIR/sweep.csv (one row per run: run, seed,

@@ -416,7 +416,12 @@ World::World(const Model& model, const Scene& scene, const Eigen::Ref<const Eige
     m.rigid[k] = std::move(rb);
   }
   if (options.floor) {
-    m.shapes.push_back(std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), 0.0));
+    // At z = 0, or lower where a table's frame (where it stands) is lower: a robot whose root
+    // is above its ground (Baxter's base, H1's pelvis) has its table and floor below z = 0.
+    double floor_z = 0.0;
+    for (int b : object_bodies_)
+      if (m.roles[b] == Role::kTable) floor_z = std::min(floor_z, data.X_WB[b].translation().z());
+    m.shapes.push_back(std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), floor_z));
     btRigidBody::btRigidBodyConstructionInfo info(0.0, nullptr, m.shapes.back().get());
     info.m_friction = options.friction;
     info.m_restitution = options.restitution;

@@ -35,7 +35,10 @@
 ///     v* = q̇* + servo_gain·(q* − q)/time_step, impulse per step bounded by effort × time step.
 /// - Every scene object is a btRigidBody (mass from the scene, inertia of its first shape),
 ///   standing where the configuration puts it, dynamic but for the table (static_table);
-///   objects at rest sleep (WorldOptions::sleeping). A static floor plane lies at z = 0.
+///   objects at rest sleep (WorldOptions::sleeping). A static floor plane lies at z = 0, or
+///   at the lowest frame of a role "table" object below that (a table's frame is where it
+///   stands: a robot whose root is above its ground, as Baxter's base or H1's pelvis, has it
+///   below z = 0).
 /// - Shapes: box, sphere, cylinder, capsule as Bullet primitives, STL meshes as the convex hull
 ///   of their vertices (other mesh formats are left out and listed by skipped_shapes()). The
 ///   collision margin is 1 mm (Bullet's default of 4 cm would round the 1 cm fingers).

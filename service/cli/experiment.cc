@@ -52,6 +52,9 @@ Runner Setup(CLI::App& app) {
   app.add_flag("--perception", o->perception,
                "object poses and linked objects from the head camera and the object memory (look 1 s, head scan) "
                "instead of the simulator's ground truth (implied by --tutor-shake)");
+  app.add_option("--robot", o->robot,
+                 "robot description (model/assets/robots/*.json) instead of the humanoid, the same learnt primitive; "
+                 "scene: --scene, else model/assets/scenes/<its name>_<experiment, - as _>.json (baxter_stack.json)");
   app.footer(
       "Demonstrations -> learnt primitive -> motif serve -> the controller runs the state chart in Bullet; the\n"
       "imitation's optimisation is requested over DDS when the reach starts. Exit status: 0 success, 1 failed,\n"

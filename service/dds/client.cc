@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <set>
 #include <thread>
 #include <unistd.h>
 
@@ -34,6 +35,7 @@ struct ServerInfo {
   bool alive = false;
   int workers = 1, queued = 0, busy = 0;
   int assigned = 0;  // requests this client sent it since its last status
+  std::set<std::string> robots;  // the robots it serves (its status)
   Clock::time_point last_seen{};
 };
 
@@ -152,17 +154,24 @@ struct Client::Impl {
         info.busy = s.busy;
         info.assigned = 0;
         info.last_seen = now;
+        info.robots.clear();
+        for (uint32_t k = 0; k < s.robots._length; ++k) info.robots.insert(Str(s.robots._buffer[k]));
       }
     }
     for (auto& [id, info] : servers)
       if (info.alive && Seconds(info.last_seen, now) > kStale) info.alive = false;
   }
 
-  std::string Best() {
+  // The least-loaded live server; for a request naming a robot, among those that serve it
+  // (when none does, any: its answer says that it does not).
+  std::string Best(const std::string& robot) {
+    bool any_serves = false;
+    for (const auto& [id, info] : servers) any_serves |= info.alive && info.robots.count(robot) > 0;
+    const bool filter = !robot.empty() && any_serves;
     std::string best;
     double score = 0;
     for (const auto& [id, info] : servers) {
-      if (!info.alive) continue;
+      if (!info.alive || (filter && !info.robots.count(robot))) continue;
       const double s = static_cast<double>(info.queued + info.busy + info.assigned) / info.workers;
       if (best.empty() || s < score) {
         best = id;
@@ -176,7 +185,7 @@ struct Client::Impl {
     for (auto& [id, p] : pending) {
       if (p.answer || p.sample == nullptr) continue;
       if (!p.server.empty() && servers.count(p.server) && servers[p.server].alive) continue;
-      const std::string best = Best();
+      const std::string best = Best(Str(p.sample->robot));
       if (best.empty()) continue;  // no live server yet: keep waiting
       p.server = best;
       ++servers[best].assigned;

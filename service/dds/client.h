@@ -8,7 +8,9 @@
 ///   client.Cancel(id);                                       // answered with "cancelled"
 ///
 /// Submit never blocks: the request goes to the least-loaded live server as soon as one is
-/// known (ServerStatus), and is re-sent to another when that server's liveliness is lost.
+/// known (ServerStatus) — for a request that names a robot, among the servers that serve it
+/// (ServerStatus.robots; any server if none does) — and is re-sent to another when that
+/// server's liveliness is lost.
 /// Thread-safe; one background thread per Client reads results, progress and status.
 #include "service/dds/convert.h"
 

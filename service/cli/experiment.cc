@@ -55,6 +55,9 @@ Runner Setup(CLI::App& app) {
   app.add_option("--start-distance", o->start_distance,
                  "start M metres further back from the table (the base moved back along its facing direction): the "
                  "approach walks to a stance in front of the table first (robots with a planar base)");
+  app.add_option("--robot", o->robot,
+                 "robot description (model/assets/robots/*.json) instead of the humanoid, the same learnt primitive; "
+                 "scene: --scene, else model/assets/scenes/<its name>_<experiment, - as _>.json (baxter_stack.json)");
   app.footer(
       "Demonstrations -> learnt primitive -> motif serve -> the controller runs the state chart in Bullet; the\n"
       "imitation's optimisation is requested over DDS when the reach starts. Exit status: 0 success, 1 failed,\n"

@@ -160,11 +160,11 @@ TEST_F(RobotsExperimentTest, AnH1RequestGoesToAServerThatServesH1) {
   StartServer("a_humanoid_only", 2);
   StartServer("b_with_h1", 1, {"--robot", "h1=" + Source("model/assets/robots/h1.json")});
   dds::Client client(ClientOn(domain_));
-  ASSERT_EQ(client.WaitForServers(2, 20.0), 2);
+  ASSERT_EQ(client.WaitForServers(2, Scaled(20.0)), 2);
   MovementRequest rq = LoadRequest(Source("service/requests/robots/h1_stack.json"));
   rq.solver.max_iterations = 3;
   for (int k = 0; k < 3; ++k) {
-    const auto a = client.Wait(client.Submit(rq), 60.0);
+    const auto a = client.Wait(client.Submit(rq), Scaled(60.0));
     ASSERT_TRUE(a.has_value());
     EXPECT_EQ(a->server_id, "b_with_h1");
     EXPECT_NE(a->result.value("status", ""), "invalid input") << a->result.value("message", "");

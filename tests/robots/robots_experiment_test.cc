@@ -123,6 +123,30 @@ TEST_F(RobotsExperimentTest, StackSucceedsOnBaxterAndH1WithTheHumanoidsPrimitive
   }
 }
 
+// stack-obstacle on Baxter and on H1: the primitive mean collides by prediction, so the
+// optimised movement runs (after a hold when it comes late); success, and the clearance to the
+// obstacle kept in physics along the whole execution.
+TEST_F(RobotsExperimentTest, StackObstacleSucceedsOnBaxterAndH1) {
+  StartServer("robots", 2,
+              {"--robot", "baxter=" + Source("model/assets/robots/baxter.json"), "--robot",
+               "h1=" + Source("model/assets/robots/h1.json")});
+  std::map<std::string, Run> runs;
+  for (const std::string robot : {"baxter", "h1"})
+    runs[robot] = Experiment(robot, {"stack-obstacle", "--robot", Source("model/assets/robots/" + robot + ".json")});
+  for (const auto& [robot, run] : runs) {
+    Finish(run, 0);
+    ASSERT_TRUE(std::filesystem::exists(run.out + "/report.json")) << robot;
+    const json r = ReadJson(run.out + "/report.json");
+    EXPECT_TRUE(r["success"].get<bool>()) << robot;
+    EXPECT_LT(r["placement_error_m"].get<double>(), 0.01) << robot;
+    ASSERT_TRUE(r["min_clearance_m"].is_number()) << robot;
+    EXPECT_GT(r["min_clearance_m"].get<double>(), 0.0) << robot;
+    const int im = EventIndex(r, "imitation");
+    ASSERT_GE(im, 0) << robot;
+    EXPECT_EQ(r["events"][im].value("source", ""), "optimised") << robot;
+  }
+}
+
 // A description the experiment cannot run exits 2 before anything runs, naming the thing: no
 // hand "left" for the chart, no head camera for perception, no scene of the experiment for the
 // robot.

@@ -825,8 +825,27 @@ void Runner::StartImitation(const ImitationChoice& choice) {
     if (l2_task) named.emplace_back("l2_height", Eigen::VectorXd::Constant(1, l2_height_));
     points.push_back(c.MakeViaPoint(duration * (k + 1) / vias.cols(), named));
   }
-  c.SetViaPoints(points);
   final_target_ = vias.col(vias.cols() - 1).head(3);
+  // The hold after the movement (hold_time) goes on towards the primitive's final mean, where
+  // the optimised rollout ends (the final-target cost's goal), not towards the last via-point:
+  // the optimiser may put that well beyond the goal so that the attractor arrives in time (on
+  // Baxter 2 cm sideways), and L1, resting on L2 by then, would push L2 along the table. Only
+  // for an L2 that stands in the world (with L2 in a hand the shipped bimanual chart's place
+  // did not reach its targets in time after such a hold: it keeps the last via-point).
+  const learning::Primitive& prim = r.primitive;
+  if (o_.hold_time > 0 && prim.dim() == vias.rows() && l2_holder_ <= 0) {
+    const Eigen::VectorXd goal = prim.mean.row(prim.steps() - 1).transpose();
+    std::vector<std::pair<std::string, Eigen::VectorXd>> named;
+    int o = 0;
+    for (int i = 0; i < ntask; ++i) {
+      const int d = c.tasks()[i]->dim();
+      named.emplace_back(c.tasks()[i]->name(), goal.segment(o, d));
+      o += d;
+    }
+    points.push_back(c.MakeViaPoint(duration + o_.hold_time, named));
+    final_target_ = goal.head(3);
+  }
+  c.SetViaPoints(points);
   active_.session_c = &c;
   active_.moving = true;
   active_.holding = false;

@@ -123,6 +123,30 @@ TEST_F(RobotsExperimentTest, StackSucceedsOnBaxterAndH1WithTheHumanoidsPrimitive
   }
 }
 
+// stack-obstacle on Baxter and on H1: the primitive mean collides by prediction, so the
+// optimised movement runs (after a hold when it comes late); success, and the clearance to the
+// obstacle kept in physics along the whole execution.
+TEST_F(RobotsExperimentTest, StackObstacleSucceedsOnBaxterAndH1) {
+  StartServer("robots", 2,
+              {"--robot", "baxter=" + Source("model/assets/robots/baxter.json"), "--robot",
+               "h1=" + Source("model/assets/robots/h1.json")});
+  std::map<std::string, Run> runs;
+  for (const std::string robot : {"baxter", "h1"})
+    runs[robot] = Experiment(robot, {"stack-obstacle", "--robot", Source("model/assets/robots/" + robot + ".json")});
+  for (const auto& [robot, run] : runs) {
+    Finish(run, 0);
+    ASSERT_TRUE(std::filesystem::exists(run.out + "/report.json")) << robot;
+    const json r = ReadJson(run.out + "/report.json");
+    EXPECT_TRUE(r["success"].get<bool>()) << robot;
+    EXPECT_LT(r["placement_error_m"].get<double>(), 0.01) << robot;
+    ASSERT_TRUE(r["min_clearance_m"].is_number()) << robot;
+    EXPECT_GT(r["min_clearance_m"].get<double>(), 0.0) << robot;
+    const int im = EventIndex(r, "imitation");
+    ASSERT_GE(im, 0) << robot;
+    EXPECT_EQ(r["events"][im].value("source", ""), "optimised") << robot;
+  }
+}
+
 // A description the experiment cannot run exits 2 before anything runs, naming the thing: no
 // hand "left" for the chart, no head camera for perception, no scene of the experiment for the
 // robot.
@@ -160,11 +184,11 @@ TEST_F(RobotsExperimentTest, AnH1RequestGoesToAServerThatServesH1) {
   StartServer("a_humanoid_only", 2);
   StartServer("b_with_h1", 1, {"--robot", "h1=" + Source("model/assets/robots/h1.json")});
   dds::Client client(ClientOn(domain_));
-  ASSERT_EQ(client.WaitForServers(2, 20.0), 2);
+  ASSERT_EQ(client.WaitForServers(2, Scaled(20.0)), 2);
   MovementRequest rq = LoadRequest(Source("service/requests/robots/h1_stack.json"));
   rq.solver.max_iterations = 3;
   for (int k = 0; k < 3; ++k) {
-    const auto a = client.Wait(client.Submit(rq), 60.0);
+    const auto a = client.Wait(client.Submit(rq), Scaled(60.0));
     ASSERT_TRUE(a.has_value());
     EXPECT_EQ(a->server_id, "b_with_h1");
     EXPECT_NE(a->result.value("status", ""), "invalid input") << a->result.value("message", "");

@@ -1665,7 +1665,8 @@ json ExecuteChart(const MovementRequest& request, const StateChart& chart, const
     json look;
     {
       auto probe = BuildSession(request);
-      Runner looker(*probe, options, nullptr, chart, ChartHooks{}, true);
+      const ChartHooks no_hooks;  // the Runner keeps a reference: it must outlive the look
+      Runner looker(*probe, options, nullptr, chart, no_hooks, true);
       look = looker.Run(via_points);
     }
     const std::string l1 = session->model->body(session->links->body(0)).name;

@@ -2,6 +2,7 @@
 // humanoid's demonstrations, reproduced by Baxter and by Unitree H1 (../shared/robots,
 // referenced, not copied) in scenes placed for them, from the requests in
 // service/requests/robots/ (H1's legs locked by the request's "lock").
+#include "support/time_scale.h"
 #include "model/scene.h"
 #include "service/movement_request.h"
 #include "solver/learning/primitive.h"
@@ -21,7 +22,8 @@ struct Solved {
 };
 
 Solved SolveRequestFile(const std::string& name) {
-  const MovementRequest request = LoadRequest(Source("service/requests/robots/" + name + ".json"));
+  MovementRequest request = LoadRequest(Source("service/requests/robots/" + name + ".json"));
+  request.solver.time_limit = test::Scaled(request.solver.time_limit);  // support/time_scale.h
   MovementSpec spec = ToSpec(request);
   Movement m(spec);
   Solved s{m.Solve(), m.q_start(), {}};

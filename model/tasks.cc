@@ -394,6 +394,29 @@ void Task::JacobianDerivative(const Model& model, const Data& data, const Motion
 
 namespace {
 
+// The relative angular-velocity Jacobian D = Jw_E − Jw_R and its derivative Ḋ = J̇w_E − J̇w_R
+// (3 × nq each) of the Euler, polar and inclination tasks, in scratch buffers 0 and 2 (1 and 3
+// are used on the way).
+struct RelativeRotation {
+  Eigen::MatrixXd& D;
+  Eigen::MatrixXd& Dd;
+};
+RelativeRotation RelativeRotationalJacobians(const Model& model, const Data& data, const Motion& motion, int e, int r,
+                                             TaskScratch& scratch) {
+  const int nq = model.nq();
+  Eigen::MatrixXd& D = scratch.Get(0, nq);
+  Eigen::MatrixXd& Jr = scratch.Get(1, nq);
+  Eigen::MatrixXd& Dd = scratch.Get(2, nq);
+  Eigen::MatrixXd& Jdr = scratch.Get(3, nq);
+  RotationalJacobian(model, data, e, D);
+  RotationalJacobian(model, data, r, Jr);
+  D -= Jr;
+  RotationalJacobianDerivative(model, data, motion, e, Dd);
+  RotationalJacobianDerivative(model, data, motion, r, Jdr);
+  Dd -= Jdr;
+  return {D, Dd};
+}
+
 // Relative position v = p_Q − p_R in F's axes, x = R_Fᵀ v, with J_Q (3 × nq) the Jacobian of the
 // point Q and J̇_Q its derivative, vdot_Q its velocity:
 //   J = R_Fᵀ M,  M = J_Q − Jv_R + [v]× Jw_F,
@@ -461,17 +484,8 @@ void EulerTask::DoJacobianDerivative(const Model& model, const Data& data, const
   const int nq = model.nq();
   const Mat3 R_RW = data.X_WB[r].linear().transpose();
   const Vec3 abc = FromRotation(R_RW * data.X_WB[e].linear());
-  Eigen::MatrixXd& D = scratch.Get(0, nq);
-  Eigen::MatrixXd& Jr = scratch.Get(1, nq);
-  Eigen::MatrixXd& Dd = scratch.Get(2, nq);
-  Eigen::MatrixXd& Jdr = scratch.Get(3, nq);
+  const auto [D, Dd] = RelativeRotationalJacobians(model, data, motion, e, r, scratch);
   Eigen::MatrixXd& Jf = scratch.Get(4, nq);
-  RotationalJacobian(model, data, e, D);
-  RotationalJacobian(model, data, r, Jr);
-  D -= Jr;
-  RotationalJacobianDerivative(model, data, motion, e, Dd);
-  RotationalJacobianDerivative(model, data, motion, r, Jdr);
-  Dd -= Jdr;
   const Mat3 Einv = EulerRateMap(abc).inverse();
   const Mat3 N = Einv * R_RW;
   const Vec3 xdot = N * (motion.w_WB[e] - motion.w_WB[r]);
@@ -495,18 +509,9 @@ void PolarTask::DoJacobianDerivative(const Model& model, const Data& data, const
   const Vec3 w = data.X_WB[e].linear() * axis_;
   const Vec3 d = R_RW * w;
   const double rho = std::hypot(d.x(), d.y());
-  Eigen::MatrixXd& D = scratch.Get(0, nq);
-  Eigen::MatrixXd& Jr = scratch.Get(1, nq);
-  Eigen::MatrixXd& Dd = scratch.Get(2, nq);
-  Eigen::MatrixXd& Jdr = scratch.Get(3, nq);
+  const auto [D, Dd] = RelativeRotationalJacobians(model, data, motion, e, r, scratch);
   Eigen::MatrixXd& Jd = scratch.Get(4, nq);
   Eigen::MatrixXd& Jdd = scratch.Get(5, nq);
-  RotationalJacobian(model, data, e, D);
-  RotationalJacobian(model, data, r, Jr);
-  D -= Jr;
-  RotationalJacobianDerivative(model, data, motion, e, Dd);
-  RotationalJacobianDerivative(model, data, motion, r, Jdr);
-  Dd -= Jdr;
   const Vec3 wdot = motion.w_WB[e].cross(w);
   const Mat3 Sw = Skew(w);
   Jd.noalias() = (R_RW * -Sw) * D;
@@ -536,7 +541,6 @@ void InclinationTask::DoJacobianDerivative(const Model& model, const Data& data,
   // J = −nᵀ D, D = Jw_E − Jw_R; J̇ = −ṅᵀ D − nᵀ Ḋ with n = m/|m| and ṅ = (ṁ − n (n·ṁ))/|m|
   // for m = a × b (ṁ = ȧ × b + a × ḃ, ȧ = ω_E × a, ḃ = ω_R × b), or for the tip's fixed axis.
   const int e = effector_.Resolve(links), r = reference_.Resolve(links);
-  const int nq = model.nq();
   const Vec3 a = data.X_WB[e].linear() * a_E_;
   const Vec3 b = data.X_WB[r].linear() * b_R_;
   const Vec3 adot = motion.w_WB[e].cross(a), bdot = motion.w_WB[r].cross(b);
@@ -557,16 +561,7 @@ void InclinationTask::DoJacobianDerivative(const Model& model, const Data& data,
   const double mn = m.norm();
   const Vec3 n = m / mn;
   const Vec3 ndot = (mdot - n * n.dot(mdot)) / mn;
-  Eigen::MatrixXd& D = scratch.Get(0, nq);
-  Eigen::MatrixXd& Jr = scratch.Get(1, nq);
-  Eigen::MatrixXd& Dd = scratch.Get(2, nq);
-  Eigen::MatrixXd& Jdr = scratch.Get(3, nq);
-  RotationalJacobian(model, data, e, D);
-  RotationalJacobian(model, data, r, Jr);
-  D -= Jr;
-  RotationalJacobianDerivative(model, data, motion, e, Dd);
-  RotationalJacobianDerivative(model, data, motion, r, Jdr);
-  Dd -= Jdr;
+  const auto [D, Dd] = RelativeRotationalJacobians(model, data, motion, e, r, scratch);
   Jdot.row(0).noalias() = -ndot.transpose() * D;
   Jdot.row(0).noalias() -= n.transpose() * Dd;
 }

@@ -18,8 +18,10 @@ struct SolveOptions {
   std::string gradient;
   std::string output;
   std::string plot;
+  double time_limit = 0;
   bool json = false;
   const CLI::Option* solver_option = nullptr;  // to tell --solver '' from no --solver
+  const CLI::Option* time_limit_option = nullptr;
 };
 
 void PrintSummary(const nlohmann::json& r) {
@@ -82,6 +84,12 @@ int RunSolve(const SolveOptions& o) {
         throw InputError("--gradient: expected adjoint or finite-difference, got '" + o.gradient + "'");
       request.gradient = o.gradient == "adjoint" ? opt::GradientMode::kAdjoint : opt::GradientMode::kFiniteDifference;
     }
+    if (o.time_limit_option && o.time_limit_option->count() > 0) {
+      // The same range as the request's own solver.time_limit (movement_request.cc).
+      if (!(o.time_limit >= 0 && o.time_limit <= 86400))
+        throw InputError("--time-limit: expected a number of seconds in [0, 86400], got " + std::to_string(o.time_limit));
+      request.solver.time_limit = o.time_limit;
+    }
     StdoutToStderr solver_logs;
     auto session = BuildSession(request);
     result = SolveRequest(*session);
@@ -106,6 +114,7 @@ Runner Setup(CLI::App& app) {
   app.add_option("request", o->request, "request JSON file (see service/movement_request.h)")->required();
   o->solver_option = app.add_option("--solver", o->solver, "backend: ipopt, lm, slsqp, mma, lbfgs, bobyqa, cobyla (overrides the request)");
   app.add_option("--gradient", o->gradient, "adjoint or finite-difference (overrides the request)");
+  o->time_limit_option = app.add_option("--time-limit", o->time_limit, "solver time limit, s, in [0, 86400] (overrides the request's solver.time_limit)");
   app.add_option("-o,--output", o->output, "also write the result JSON to this file");
   app.add_option("--plot", o->plot, "also write an SVG: task trajectories in the mu +/- 2 sigma tube, clearance, cost per iteration");
   app.add_flag("--json", o->json, "print the result JSON (status, message, cost, viapoints, trajectory, ...)");

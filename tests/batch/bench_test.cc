@@ -6,6 +6,7 @@
 #include "service/batch/report.h"
 #include "service/batch/variant.h"
 #include "solver/optim/backend.h"
+#include "support/dds_isolation.h"
 #include "support/time_scale.h"
 
 #include <gtest/gtest.h>
@@ -408,7 +409,7 @@ TEST_F(BenchCli, KilledWorkerIsRecordedAsFailed) {
 // --via-dds: the same runs through a real `motif serve` on this test's own loopback domain give
 // the same rows as local workers.
 TEST_F(BenchCli, ViaDdsAgreesWithLocalWorkers) {
-  setenv("CYCLONEDDS_URI", ("file://" + Source("service/dds/cyclonedds-loopback.xml")).c_str(), 1);
+  test::IsolateDds(Source("service/dds/cyclonedds-loopback.xml"));  // support/dds_isolation.h: only our server answers
   const int domain = 220 + static_cast<int>(getpid() % 10);
   const std::string set = Generate(1, 8, Path("set"), 10);
   const pid_t server = fork();

@@ -145,6 +145,19 @@ TEST(Request, WideIntegersAreRangeCheckedNotNarrowed) {
 
 TEST(Request, EmptySolverOptionIsAnError) { ExpectInvalid(Solve(Request(), "--solver ''"), "--solver"); }
 
+// --time-limit overrides the request's solver.time_limit, in the request's own range.
+TEST(Request, TimeLimitOptionIsCheckedAndOverridesTheRequest) {
+  ExpectInvalid(Solve(Request(), "--time-limit -1"), "--time-limit");
+  ExpectInvalid(Solve(Request(), "--time-limit 1e6"), "--time-limit");
+  // 1 ms cannot finish a solve that takes about half a second: the override is what stops it.
+  nlohmann::json j = nlohmann::json::parse(Request());
+  j["solver"]["name"] = "ipopt";
+  j["solver"]["time_limit"] = 600;
+  const SolveRun r = Solve(j.dump(), "--time-limit 0.001");
+  EXPECT_EQ(r.status, 1) << r.out.substr(0, 300);
+  EXPECT_EQ(nlohmann::json::parse(r.out)["status"], "time limit") << r.out.substr(0, 300);
+}
+
 TEST(Request, GoodRequestConvergesWithExitZero) {
   const SolveRun r = Solve(Request(), "--solver lbfgs");
   EXPECT_EQ(r.status, 0) << r.out.substr(0, 300);

@@ -36,11 +36,11 @@ class RobotsExperimentTest : public ServiceTest {
     r.pid = ServiceTest::Start(a, r.log, own_stderr ? (dir_ / (label + ".err")).string() : r.log);
     return r;
   }
-  // Unpaced, or paced at `speed` simulated s per wall s (divided by kTimeScale, time_scale.h).
+  // Unpaced, or paced at `speed` simulated s per wall s (divided by kPaceScale, time_scale.h).
   Run Experiment(const std::string& label, std::vector<std::string> args, double speed = 0.0) {
     args.insert(args.begin(), "experiment");
     std::ostringstream pace;
-    pace << speed / kTimeScale;
+    pace << speed / kPaceScale;
     args.insert(args.end(), {"--speed", pace.str(), "--domain", std::to_string(domain_), "--out", (dir_ / label).string()});
     return Start(label, args);
   }

@@ -28,7 +28,7 @@ class ExperimentTest : public ServiceTest {
     r.out = (dir_ / label).string();
     r.log = (dir_ / (label + ".txt")).string();
     std::vector<std::string> a{MOTIF_EXE, "experiment"};
-    // Paced runs go kTimeScale times slower in a time-scaled (sanitized) build, so that the
+    // Paced runs go kPaceScale times slower in a time-scaled (sanitized) build, so that the
     // optimisation still has the reach's wall time (support/time_scale.h).
     const auto speed = std::find(args.begin(), args.end(), "--speed");
     if (speed == args.end()) {
@@ -44,7 +44,7 @@ class ExperimentTest : public ServiceTest {
   // A paced experiment's --speed in this build (0, unpaced, stays 0).
   static std::string Pace(double speed) {
     std::ostringstream o;
-    o << speed / kTimeScale;
+    o << speed / kPaceScale;
     return o.str();
   }
   json Finish(const Run& r, int expected_exit) {

@@ -3,6 +3,7 @@
 // process on its own domain id, everything it starts killed at the end.
 #include "service/dds/client.h"
 #include "service/regression.h"
+#include "support/dds_isolation.h"
 #include "support/time_scale.h"
 
 #include <gtest/gtest.h>
@@ -92,7 +93,7 @@ inline nlohmann::json FastStart() {
 class ServiceTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    setenv("CYCLONEDDS_URI", ("file://" + LoopbackConfig()).c_str(), 1);
+    test::IsolateDds(LoopbackConfig());  // support/dds_isolation.h
     domain_ = 20 + static_cast<int>(getpid() % 200);
     dir_ = std::filesystem::temp_directory_path() / ("motif_service_test_" + std::to_string(getpid()));
     std::filesystem::create_directories(dir_);

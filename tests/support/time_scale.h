@@ -7,7 +7,7 @@
 // 15 tests on wall-clock budgets alone (solver time limits, paced experiments, a deadline
 // tolerance, ctest's timeout) and on nothing the sanitizers reported. So every wall-clock budget
 // a test sets — the solver time limit of its requests, how long it waits for a process, the
-// pacing of a paced experiment (simulated seconds per wall second divided by it), a timing
+// pacing of a paced experiment (see kPaceScale below), a timing
 // tolerance — is multiplied by kTimeScale, and ctest's TIMEOUT alike. What a test asserts
 // about results stays the same.
 #ifndef MOTIF_TEST_TIME_SCALE
@@ -20,5 +20,13 @@ inline constexpr double kTimeScale = MOTIF_TEST_TIME_SCALE;
 
 /// `seconds` of wall clock in this build.
 inline constexpr double Scaled(double seconds) { return seconds * kTimeScale; }
+
+/// The factor by which a paced experiment's --speed (simulated s per wall s) is divided. The
+/// reach that precedes an imitation lasts as long as the optimisation may take; a sanitized
+/// solve is about 30 times a Release one, not 10 (stack_obstacle's: 19.2 s against 0.6 s on an
+/// idle machine, 53-64 s beside other builds), so the last sanitizer run's paced experiments
+/// got their answers after the reach, held, and placed 11-12 mm off against 10 mm. Three times
+/// kTimeScale gives the sanitized solve the reach's wall time, with the machine shared.
+inline constexpr double kPaceScale = kTimeScale > 1 ? 3 * kTimeScale : 1;
 
 }  // namespace motif::test

@@ -199,12 +199,19 @@ class Adapter : public Ipopt::TNLP {
 };
 
 bool SetOption(Ipopt::IpoptApplication& app, const std::string& key, const std::string& value) {
-  // Validated against the allow-list already (backend.cc): integers, numbers, or words.
+  // Validated against the allow-list already (backend.cc). The type is Ipopt's own: "10" for a
+  // number option (obj_scaling_factor) is a number, not an integer, which Ipopt would refuse.
+  Ipopt::SmartPtr<const Ipopt::RegisteredOption> option = app.RegOptions()->GetOption(key);
+  const Ipopt::RegisteredOptionType type = Ipopt::IsValid(option) ? option->Type() : Ipopt::OT_Unknown;
   char* end = nullptr;
-  const long iv = std::strtol(value.c_str(), &end, 10);
-  if (end && *end == '\0' && !value.empty()) return app.Options()->SetIntegerValue(key, static_cast<Index>(iv));
-  const double dv = std::strtod(value.c_str(), &end);
-  if (end && *end == '\0' && !value.empty()) return app.Options()->SetNumericValue(key, dv);
+  if (type == Ipopt::OT_Integer) {
+    const long iv = std::strtol(value.c_str(), &end, 10);
+    return end && *end == '\0' && !value.empty() && app.Options()->SetIntegerValue(key, static_cast<Index>(iv));
+  }
+  if (type == Ipopt::OT_Number) {
+    const double dv = std::strtod(value.c_str(), &end);
+    return end && *end == '\0' && !value.empty() && app.Options()->SetNumericValue(key, dv);
+  }
   return app.Options()->SetStringValue(key, value);
 }
 

@@ -203,6 +203,11 @@ TEST(BackendOptions, AllowedOptionsPassThrough) {
   o.extra["mu_strategy"] = "adaptive";
   o.extra["max_soc"] = "0";
   EXPECT_EQ(Solve(*c.problem, c.x0, o).status, SolveStatus::kConverged);
+  // A number option written without a decimal point is still a number (Ipopt refused "10" as an
+  // integer for its Number-typed obj_scaling_factor until the option's own type was used).
+  o.extra["obj_scaling_factor"] = "10";
+  o.extra["mu_init"] = "1";
+  EXPECT_EQ(Solve(*c.problem, c.x0, o).status, SolveStatus::kConverged);
   SolverOptions n;
   n.name = "lbfgs";
   n.extra["xtol_rel"] = "1e-10";

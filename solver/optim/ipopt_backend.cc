@@ -60,6 +60,12 @@ class Adapter : public Ipopt::TNLP {
     return true;
   }
 
+  // With the exact Hessian, a trial point's value is evaluated together with its gradient and
+  // model (one rollout, one pass over the steps for all three) while the last trial point was
+  // accepted, i.e. Ipopt asked for its gradient next: in this problem class almost every trial
+  // is (stack_obstacle: 25 values for 24 iterations), and a value alone followed by the gradient
+  // at the same point runs the cost pass twice. After a rejected trial the line search is
+  // backtracking, and the next trial gets its value alone.
   bool eval_f(Index n, const Number* x, bool, Number& obj_value) override {
     return Guard([&] {
       const Eigen::Map<const Eigen::VectorXd> xv(x, n);
@@ -67,11 +73,22 @@ class Adapter : public Ipopt::TNLP {
         obj_value = f_;
         return;
       }
-      f_x_ = xv;
-      f_ = problem_.Evaluate(f_x_, nullptr);
+      if (have_f_ && !gradient_asked_) last_trial_accepted_ = false;  // the last value's trial was rejected
+      if (have_g_ && xv == g_x_) {
+        f_x_ = xv;
+        f_ = g_f_;
+      } else if (exact_hessian_ && last_trial_accepted_) {
+        Gradient(xv);
+        f_x_ = xv;
+        f_ = g_f_;
+      } else {
+        f_x_ = xv;
+        f_ = problem_.Evaluate(f_x_, nullptr);
+        Track(f_x_, f_);
+      }
       have_f_ = true;
+      gradient_asked_ = false;
       obj_value = f_;
-      Track(f_x_, f_);
     });
   }
 
@@ -80,6 +97,10 @@ class Adapter : public Ipopt::TNLP {
       const Eigen::Map<const Eigen::VectorXd> xv(x, n);
       if (!(have_g_ && xv == g_x_)) Gradient(xv);
       Eigen::Map<Eigen::VectorXd>(grad_f, n) = grad_;
+      if (have_f_ && xv == f_x_ && !gradient_asked_) {
+        gradient_asked_ = true;
+        last_trial_accepted_ = true;
+      }
     });
   }
 
@@ -151,7 +172,9 @@ class Adapter : public Ipopt::TNLP {
   Eigen::MatrixXd B_;
   std::chrono::steady_clock::time_point start_;
   Eigen::VectorXd f_x_, g_x_, grad_, best_x_, final_x_;
-  double f_ = 0, best_f_ = INFINITY, final_f_ = 0;
+  double f_ = 0, g_f_ = 0, best_f_ = INFINITY, final_f_ = 0;
+  // Whether Ipopt asked for the gradient at the last value's point (the trial was accepted).
+  bool gradient_asked_ = false, last_trial_accepted_ = true;
   bool have_f_ = false, have_g_ = false, have_final_ = false, time_out_ = false, non_finite_ = false;
   int iterations_ = 0;
   std::vector<double> history_, costs_;
@@ -185,10 +208,11 @@ class Adapter : public Ipopt::TNLP {
   }
   // ∇f (and the model B with an exact Hessian: the two come from one evaluation) at x.
   void Gradient(const Eigen::Map<const Eigen::VectorXd>& xv) {
+    have_g_ = false;  // stays false if the evaluation throws
     g_x_ = xv;
-    const double f = exact_hessian_ ? problem_.EvaluateWithModel(g_x_, &grad_, &B_) : problem_.Evaluate(g_x_, &grad_);
+    g_f_ = exact_hessian_ ? problem_.EvaluateWithModel(g_x_, &grad_, &B_) : problem_.Evaluate(g_x_, &grad_);
     have_g_ = true;
-    Track(g_x_, f);
+    Track(g_x_, g_f_);
   }
   void Track(const Eigen::VectorXd& x, double f) {
     if (f < best_f_) {

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 namespace motif::opt {
 namespace {
@@ -179,6 +180,63 @@ TEST_P(Backends, TimeLimitOvershootsByAtMostOneEvaluation) {
 
 INSTANTIATE_TEST_SUITE_P(All, Backends, ::testing::ValuesIn(BackendNames()),
                          [](const auto& param_info) { return param_info.param; });
+
+// Records every evaluation of a canonical problem: its point and whether the gradient and model
+// came with it.
+class RecordingProblem final : public Problem {
+ public:
+  explicit RecordingProblem(CanonicalProblem c) : c_(std::move(c)) {}
+  std::string name() const override { return c_.problem->name(); }
+  int num_variables() const override { return c_.problem->num_variables(); }
+  Eigen::VectorXd lower_bounds() const override { return c_.problem->lower_bounds(); }
+  Eigen::VectorXd upper_bounds() const override { return c_.problem->upper_bounds(); }
+  bool has_hessian_model() const override { return true; }
+  struct Call {
+    Eigen::VectorXd x;
+    bool model;
+  };
+  std::vector<Call> calls;
+
+ protected:
+  double DoEvaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad) override {
+    calls.push_back({x, false});
+    return c_.problem->Evaluate(x, grad);
+  }
+  double DoEvaluateWithModel(const Eigen::VectorXd& x, Eigen::VectorXd& grad, Eigen::MatrixXd& B) override {
+    calls.push_back({x, true});
+    return c_.problem->EvaluateWithModel(x, &grad, &B);
+  }
+
+ private:
+  CanonicalProblem c_;
+};
+
+// With the exact Hessian, Ipopt's trial point gets its value, gradient and model from one
+// evaluation while trials are being accepted. A point whose value came alone is one Ipopt
+// accepted when it asks for the gradient next (a value, then the model at the same point: after
+// a rejected trial); the trial after it is evaluated with its model at once. The optimum is
+// Rosenbrock's (x = 1), as with separate evaluations.
+TEST(IpoptExact, TheTrialAfterAnAcceptedPointIsEvaluatedOnce) {
+  RecordingProblem p(Rosenbrock(6));
+  SolverOptions o;
+  o.name = "ipopt";
+  o.max_iterations = 500;
+  o.tolerance = 1e-10;
+  const SolveResult r = Solve(p, Rosenbrock(6).x0, o);
+  ASSERT_EQ(r.status, SolveStatus::kConverged) << r.message;
+  EXPECT_LT((r.x - Eigen::VectorXd::Ones(6)).norm(), 1e-4);
+  ASSERT_FALSE(p.calls.empty());
+  EXPECT_TRUE(p.calls[0].model) << "the starting point";
+  int pairs = 0, models = 0;
+  for (std::size_t i = 1; i + 1 < p.calls.size(); ++i) {
+    if (!(p.calls[i].model && !p.calls[i - 1].model && p.calls[i].x == p.calls[i - 1].x)) continue;
+    ++pairs;
+    EXPECT_TRUE(p.calls[i + 1].model) << "evaluation " << i + 1 << " of " << p.calls.size();
+  }
+  for (const auto& c : p.calls) models += c.model;
+  EXPECT_GT(pairs, 0) << "Rosenbrock's line search backtracks: both kinds of evaluation occur";
+  EXPECT_GT(models, static_cast<int>(p.calls.size()) / 2) << models << " of " << p.calls.size();
+}
 
 TEST(BackendNames, AliasesAndUnknown) {
   EXPECT_EQ(CanonicalBackendName("LD_SLSQP"), "slsqp");

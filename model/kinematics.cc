@@ -99,6 +99,14 @@ void AddPointJacobianTransposeTimes(const Model& model, const Data& data, int bo
 }
 
 
+void AddRotationalJacobianTransposeTimes(const Model& model, const Data& data, int body, const Vec3& u, double s,
+                                         Eigen::Ref<Eigen::VectorXd> out) {
+  for (int i : model.support(body)) {
+    const Joint& j = model.body(i).joint;
+    if (j.type != JointType::kPrismatic) out[j.q_index] += s * j.multiplier * data.a_WJ[i].dot(u);
+  }
+}
+
 Vec3 CenterOfMass(const Model& model, const Data& data) {
   Vec3 c = Vec3::Zero();
   double m = 0.0;

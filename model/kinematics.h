@@ -43,6 +43,9 @@ void BodyJacobian(const Model& model, const Data& data, int body, Eigen::Ref<Eig
 /// generalised force of a world force f at Q. Cheaper than forming the Jacobian.
 void AddPointJacobianTransposeTimes(const Model& model, const Data& data, int body, const Vec3& p_WQ,
                                     const Vec3& f, double scale, Eigen::Ref<Eigen::VectorXd> g);
+/// Adds  scale · (rotational Jacobian of `body`)ᵀ · u  to g (size nq), without forming it.
+void AddRotationalJacobianTransposeTimes(const Model& model, const Data& data, int body, const Vec3& u, double scale,
+                                         Eigen::Ref<Eigen::VectorXd> g);
 
 /// Whole-robot centre of mass in the world and its Jacobian (3 × nq). Bodies with
 /// is_object set are included only when they hang below a robot body (carried objects).

@@ -75,6 +75,28 @@ void RotationalJacobianDerivative(const Model& model, const Data&, const Motion&
   }
 }
 
+void AddPointJacobianDerivativeTransposeTimes(const Model& model, const Data& data, const Motion& motion, int body,
+                                              const Vec3& p_WQ, const Vec3& u, double s,
+                                              Eigen::Ref<Eigen::VectorXd> out) {
+  const Vec3 pdot_Q = PointVelocity(data, motion, body, p_WQ);
+  for (int i : model.support(body)) {
+    const Joint& j = model.body(i).joint;
+    const Vec3& adot = motion.adot_WJ[i];
+    const double c = j.type == JointType::kPrismatic
+                         ? adot.dot(u)
+                         : adot.cross(p_WQ - data.p_WJ[i]).dot(u) + data.a_WJ[i].cross(pdot_Q - motion.pdot_WJ[i]).dot(u);
+    out[j.q_index] += s * j.multiplier * c;
+  }
+}
+
+void AddRotationalJacobianDerivativeTransposeTimes(const Model& model, const Motion& motion, int body, const Vec3& u,
+                                                   double s, Eigen::Ref<Eigen::VectorXd> out) {
+  for (int i : model.support(body)) {
+    const Joint& j = model.body(i).joint;
+    if (j.type != JointType::kPrismatic) out[j.q_index] += s * j.multiplier * motion.adot_WJ[i].dot(u);
+  }
+}
+
 bool CountsForCenterOfMass(const Model& model, int i) {
   if (!model.body(i).is_object) return true;
   for (int p = model.body(i).parent; p > 0; p = model.body(p).parent)

@@ -46,6 +46,16 @@ void PointJacobianDerivative(const Model& model, const Data& data, const Motion&
 /// J̇(v) of RotationalJacobian(body) (3 × nq). Overwrites Jdot.
 void RotationalJacobianDerivative(const Model& model, const Data& data, const Motion& motion, int body,
                                   Eigen::Ref<Eigen::MatrixXd> Jdot);
+/// Transposed products without forming the 3 × nq matrices: out += s · J̇(v)ᵀu for the point
+/// Jacobian (body, p_WQ) and the rotational Jacobian (body); u in world coordinates, out of
+/// size nq. A chain of axis products over the body's support, the columns of the two functions
+/// above (Jᵀu itself: AddPointJacobianTransposeTimes, AddRotationalJacobianTransposeTimes in
+/// kinematics.h).
+void AddPointJacobianDerivativeTransposeTimes(const Model& model, const Data& data, const Motion& motion, int body,
+                                              const Vec3& p_WQ, const Vec3& u, double s,
+                                              Eigen::Ref<Eigen::VectorXd> out);
+void AddRotationalJacobianDerivativeTransposeTimes(const Model& model, const Motion& motion, int body, const Vec3& u,
+                                                   double s, Eigen::Ref<Eigen::VectorXd> out);
 /// Whether body i counts for the robot's centre of mass (CenterOfMass): a robot body, or an
 /// object carried by one.
 bool CountsForCenterOfMass(const Model& model, int i);

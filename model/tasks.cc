@@ -392,6 +392,18 @@ void Task::JacobianDerivative(const Model& model, const Data& data, const Motion
   DoJacobianDerivative(model, data, motion, links, Jdot, scratch);
 }
 
+bool Task::AddJacobianDerivativeTransposeTimes(const Model& model, const Data& data, const Motion& motion,
+                                               const LinkedObjects* links, const Eigen::Ref<const Eigen::VectorXd>& w,
+                                               double s, Eigen::Ref<Eigen::VectorXd> out) const {
+  if (w.size() != dim_ || out.size() != model.nq())
+    throw InputError("task '" + name_ + "': expected J̇ᵀw with w of " + std::to_string(dim_) + " and out of " +
+                     std::to_string(model.nq()) + ", got " + std::to_string(w.size()) + " and " +
+                     std::to_string(out.size()));
+  if (motion.v.size() != model.nq() || static_cast<int>(motion.w_WB.size()) != model.num_bodies())
+    throw InputError("task '" + name_ + "': the joint motion was computed for another model");
+  return DoAddJacobianDerivativeTransposeTimes(model, data, motion, links, w, s, out);
+}
+
 namespace {
 
 // The relative angular-velocity Jacobian D = Jw_E − Jw_R and its derivative Ḋ = J̇w_E − J̇w_R
@@ -473,6 +485,30 @@ void PositionTask::DoJacobianDerivative(const Model& model, const Data& data, co
   PointJacobianDerivative(model, data, motion, e, p_e, Jde);
   RelativePositionDerivative(model, data, motion, p_e, motion.v_WB[e], Je, Jde, r, f, scratch, J, Jd);
   for (int k = 0; k < dim_; ++k) Jdot.row(k) = Jd.row(axes_[k]);
+}
+
+// J̇ = R_FW Ṁ (RelativePositionDerivative), so J̇ᵀw = Ṁᵀu with u = R_WF w. Ṁᵀu, with
+// [a]×ᵀ u = u × a and z = u × ω_F, is
+//   J̇_Eᵀu − J_Eᵀz − J̇_Rᵀu + J_Rᵀz + Jw_Fᵀ(u × v̇ − z × v) + J̇w_Fᵀ(u × v),   v = p_E − p_R.
+bool PositionTask::DoAddJacobianDerivativeTransposeTimes(const Model& model, const Data& data, const Motion& motion,
+                                                         const LinkedObjects* links,
+                                                         const Eigen::Ref<const Eigen::VectorXd>& w, double s,
+                                                         Eigen::Ref<Eigen::VectorXd> out) const {
+  const int e = effector_.Resolve(links), r = reference_.Resolve(links), f = frame_.Resolve(links);
+  Vec3 w_F = Vec3::Zero();
+  for (int k = 0; k < dim_; ++k) w_F[axes_[k]] += w[k];
+  const Vec3 u = data.X_WB[f].linear() * w_F;
+  const Vec3 p_e = data.X_WB[e].translation(), p_r = data.X_WB[r].translation();
+  const Vec3 v = p_e - p_r;
+  const Vec3 vdot = motion.v_WB[e] - motion.v_WB[r];
+  const Vec3 z = u.cross(motion.w_WB[f]);
+  AddPointJacobianDerivativeTransposeTimes(model, data, motion, e, p_e, u, s, out);
+  AddPointJacobianTransposeTimes(model, data, e, p_e, z, -s, out);
+  AddPointJacobianDerivativeTransposeTimes(model, data, motion, r, p_r, u, -s, out);
+  AddPointJacobianTransposeTimes(model, data, r, p_r, z, s, out);
+  AddRotationalJacobianTransposeTimes(model, data, f, u.cross(vdot) - z.cross(v), s, out);
+  AddRotationalJacobianDerivativeTransposeTimes(model, motion, f, u.cross(v), s, out);
+  return true;
 }
 
 void EulerTask::DoJacobianDerivative(const Model& model, const Data& data, const Motion& motion,

@@ -75,6 +75,14 @@ class Task {
   /// mismatches or an unresolvable linked object.
   void JacobianDerivative(const Model& model, const Data& data, const Motion& motion, const LinkedObjects* links,
                           Eigen::Ref<Eigen::MatrixXd> Jdot, TaskScratch& scratch) const;
+  /// out += s · J̇(v)ᵀ w, w of size dim(), out of size nq, J̇(v) as JacobianDerivative gives it
+  /// (same `motion`), without forming J̇ for the kinds that have a vector form: chains of axis
+  /// products (position tasks and the frames over them). Returns false, out untouched, for a kind
+  /// without one; the caller then forms J̇ and multiplies. Tested against J̇ᵀw
+  /// (tests/model/task_jacobian_test.cc). Throws InputError on size mismatches.
+  bool AddJacobianDerivativeTransposeTimes(const Model& model, const Data& data, const Motion& motion,
+                                           const LinkedObjects* links, const Eigen::Ref<const Eigen::VectorXd>& w,
+                                           double s, Eigen::Ref<Eigen::VectorXd> out) const;
   /// Feedback towards x_target from x; default x_target − x.
   virtual void Error(const Eigen::Ref<const Eigen::VectorXd>& x_target, const Eigen::Ref<const Eigen::VectorXd>& x,
                      Eigen::Ref<Eigen::VectorXd> e) const;
@@ -97,6 +105,12 @@ class Task {
   virtual void DoJacobianDerivative(const Model& model, const Data& data, const Motion& motion,
                                     const LinkedObjects* links, Eigen::Ref<Eigen::MatrixXd> Jdot,
                                     TaskScratch& scratch) const = 0;
+  /// out += s · J̇(v)ᵀ w (sizes checked); false if the kind has no vector form (the default).
+  virtual bool DoAddJacobianDerivativeTransposeTimes(const Model&, const Data&, const Motion&, const LinkedObjects*,
+                                                     const Eigen::Ref<const Eigen::VectorXd>&, double,
+                                                     Eigen::Ref<Eigen::VectorXd>) const {
+    return false;
+  }
 
   std::string name_;
   int dim_;
@@ -117,6 +131,9 @@ class PositionTask final : public Task {
                  Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
   void DoJacobianDerivative(const Model&, const Data&, const Motion&, const LinkedObjects*, Eigen::Ref<Eigen::MatrixXd>,
                             TaskScratch&) const override;
+  bool DoAddJacobianDerivativeTransposeTimes(const Model&, const Data&, const Motion&, const LinkedObjects*,
+                                             const Eigen::Ref<const Eigen::VectorXd>&, double,
+                                             Eigen::Ref<Eigen::VectorXd>) const override;
 
  private:
   std::vector<int> axes_;

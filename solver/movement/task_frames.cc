@@ -33,6 +33,15 @@ void TurnedPositionTask::DoJacobianDerivative(const Model& model, const Data& da
   }
 }
 
+// J̇ = Rᵀ J̇_inner, so J̇ᵀw = J̇_innerᵀ (R w).
+bool TurnedPositionTask::DoAddJacobianDerivativeTransposeTimes(const Model& model, const Data& data,
+                                                               const Motion& motion, const LinkedObjects* links,
+                                                               const Eigen::Ref<const Eigen::VectorXd>& w, double s,
+                                                               Eigen::Ref<Eigen::VectorXd> out) const {
+  const Vec3 w_inner = R_ * Vec3(w.head<3>());
+  return inner_->AddJacobianDerivativeTransposeTimes(model, data, motion, links, w_inner, s, out);
+}
+
 ShiftedPolarTask::ShiftedPolarTask(std::string name, std::shared_ptr<const Task> inner, double shift)
     : Task(std::move(name), 2, inner->effector(), inner->reference(), inner->frame()), inner_(std::move(inner)),
       shift_(shift) {

@@ -30,6 +30,9 @@ class TurnedPositionTask final : public Task {
                  Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
   void DoJacobianDerivative(const Model&, const Data&, const Motion&, const LinkedObjects*, Eigen::Ref<Eigen::MatrixXd>,
                             TaskScratch&) const override;
+  bool DoAddJacobianDerivativeTransposeTimes(const Model&, const Data&, const Motion&, const LinkedObjects*,
+                                             const Eigen::Ref<const Eigen::VectorXd>&, double,
+                                             Eigen::Ref<Eigen::VectorXd>) const override;
 
  private:
   std::shared_ptr<const Task> inner_;

@@ -38,9 +38,13 @@ void AddJdotTransposeTimes(const Controller& c, const LinkedObjects* links, Work
   const auto& tasks = c.tasks();
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     const int o = c.task_offset(static_cast<int>(i)), d = tasks[i]->dim();
-    tasks[i]->JacobianDerivative(c.model(), *ws.data, *ws.motion, links, ws.Jdot.middleRows(o, d), ws.scratch);
+    // The vector form where the task has one (no J̇ block formed), else the block times w.
+    if (tasks[i]->AddJacobianDerivativeTransposeTimes(c.model(), *ws.data, *ws.motion, links, w.segment(o, d), s, out))
+      continue;
+    auto block = ws.Jdot.middleRows(o, d);
+    tasks[i]->JacobianDerivative(c.model(), *ws.data, *ws.motion, links, block, ws.scratch);
+    out.noalias() += s * (block.transpose() * w.segment(o, d));
   }
-  out.noalias() += s * (ws.Jdot.transpose() * w);
 }
 
 // One IK step's vector–Jacobian product (header formula) for the seed Λ, with ws.data at q_t: adds (∂δq/∂q_t)ᵀ Λ to

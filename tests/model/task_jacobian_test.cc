@@ -39,6 +39,7 @@ Eigen::VectorXd RandomConfiguration(const Model& model, std::mt19937& rng) {
 struct FdResult {
   double error = 0.0;
   bool usable = true;
+  double vector_error = -1.0;  // J̇ᵀw in vector form against J̇ formed times w; −1: the kind has none
 };
 
 FdResult CheckTask(const Model& model, const Task& task, const LinkedObjects* links, const Eigen::VectorXd& q,
@@ -102,6 +103,18 @@ FdResult CheckTaskDerivative(const Model& model, const Task& task, const LinkedO
   if (((xp - xm).array().abs() > M_PI).any()) r.usable = false;
   const Eigen::MatrixXd Jdot_fd = (Jp - Jm) * (norm / (2 * h));
   r.error = (Jdot - Jdot_fd).cwiseAbs().maxCoeff() / (1.0 + Jdot_fd.cwiseAbs().maxCoeff());
+  // The vector form J̇ᵀw (where the kind has one) against the formed J̇ times w, at the state of
+  // the J̇ above, added onto a non-zero vector with a factor.
+  ForwardKinematics(model, data, q);
+  const Eigen::VectorXd w = Eigen::VectorXd::LinSpaced(task.dim(), -0.7, 1.3);
+  const Eigen::VectorXd base = Eigen::VectorXd::LinSpaced(model.nq(), 1.0, 2.0);
+  Eigen::VectorXd out = base;
+  if (task.AddJacobianDerivativeTransposeTimes(model, data, motion, links, w, -0.5, out)) {
+    const Eigen::VectorXd expected = base - 0.5 * Jdot.transpose() * w;
+    r.vector_error = (out - expected).cwiseAbs().maxCoeff() / (1.0 + expected.cwiseAbs().maxCoeff());
+  } else if (out != base) {
+    r.vector_error = 1.0;  // no vector form, and yet out changed
+  }
   return r;
 }
 
@@ -151,7 +164,7 @@ void CheckAll(const Model& model, const std::vector<Case>& cases, const LinkedOb
     }
     EXPECT_GE(used, 4) << "too few usable configurations for " << c.task->name();
     // J̇(v) along random joint velocities (one per configuration, components in [−1, 1]).
-    int used_dot = 0;
+    int used_dot = 0, vector_forms = 0;
     double worst = 0.0;
     for (int trial = 0; trial < 60 && used_dot < 8; ++trial) {
       const Eigen::VectorXd q = RandomConfiguration(model, rng);
@@ -163,7 +176,13 @@ void CheckAll(const Model& model, const std::vector<Case>& cases, const LinkedOb
       worst = std::max(worst, r.error);
       EXPECT_LT(r.error, 1e-6) << model.name() << " task " << c.task->name() << " (" << c.task->kind()
                                << ") J̇ trial " << trial;
+      if (r.vector_error >= 0.0) {
+        ++vector_forms;
+        EXPECT_LT(r.vector_error, 1e-12) << model.name() << " task " << c.task->name() << " J̇ᵀw trial " << trial;
+      }
     }
+    // Position tasks have the vector form (the reverse pass of the rollout adjoint uses it).
+    if (std::string(c.task->kind()) == "position") EXPECT_EQ(vector_forms, used_dot) << c.task->name();
     EXPECT_GE(used_dot, 4) << "too few usable configurations for J̇ of " << c.task->name();
     std::printf("%s %-16s J̇ vs differences of J: %.1e (%d states)\n", model.name().c_str(), c.task->name().c_str(),
                 worst, used_dot);

@@ -487,9 +487,30 @@ void PositionTask::DoJacobianDerivative(const Model& model, const Data& data, co
   for (int k = 0; k < dim_; ++k) Jdot.row(k) = Jd.row(axes_[k]);
 }
 
-// J̇ = R_FW Ṁ (RelativePositionDerivative), so J̇ᵀw = Ṁᵀu with u = R_WF w. Ṁᵀu, with
-// [a]×ᵀ u = u × a and z = u × ω_F, is
-//   J̇_Eᵀu − J_Eᵀz − J̇_Rᵀu + J_Rᵀz + Jw_Fᵀ(u × v̇ − z × v) + J̇w_Fᵀ(u × v),   v = p_E − p_R.
+namespace {
+
+// s · (J_Fᵀ y + J̇_Fᵀ ẏ) for the relative position x = R_Fᵀ (p_E − p_R) (J_F = R_FW M and
+// J̇_F = R_FW Ṁ of RelativePositionDerivative), y and ẏ in F's coordinates, without forming a
+// matrix. With u = R_WF ẏ, z = u × ω_F, g = R_WF y − z, v = p_E − p_R and [a]×ᵀ b = b × a:
+//   J_Eᵀg − J_Rᵀg + Jw_Fᵀ(g × v + u × v̇) + J̇_Eᵀu − J̇_Rᵀu + J̇w_Fᵀ(u × v).
+void AddRelativePositionTransposeTimes(const Model& model, const Data& data, const Motion& motion, int e, int r, int f,
+                                       const Vec3& y, const Vec3& ydot, double s, Eigen::Ref<Eigen::VectorXd> out) {
+  const Mat3& R_WF = data.X_WB[f].linear();
+  const Vec3 u = R_WF * ydot;
+  const Vec3 g = R_WF * y - u.cross(motion.w_WB[f]);
+  const Vec3 p_e = data.X_WB[e].translation(), p_r = data.X_WB[r].translation();
+  const Vec3 v = p_e - p_r;
+  const Vec3 vdot = motion.v_WB[e] - motion.v_WB[r];
+  AddPointJacobianTransposeTimes(model, data, e, p_e, g, s, out);
+  AddPointJacobianTransposeTimes(model, data, r, p_r, g, -s, out);
+  AddRotationalJacobianTransposeTimes(model, data, f, g.cross(v) + u.cross(vdot), s, out);
+  AddPointJacobianDerivativeTransposeTimes(model, data, motion, e, p_e, u, s, out);
+  AddPointJacobianDerivativeTransposeTimes(model, data, motion, r, p_r, u, -s, out);
+  AddRotationalJacobianDerivativeTransposeTimes(model, motion, f, u.cross(v), s, out);
+}
+
+}  // namespace
+
 bool PositionTask::DoAddJacobianDerivativeTransposeTimes(const Model& model, const Data& data, const Motion& motion,
                                                          const LinkedObjects* links,
                                                          const Eigen::Ref<const Eigen::VectorXd>& w, double s,
@@ -497,17 +518,7 @@ bool PositionTask::DoAddJacobianDerivativeTransposeTimes(const Model& model, con
   const int e = effector_.Resolve(links), r = reference_.Resolve(links), f = frame_.Resolve(links);
   Vec3 w_F = Vec3::Zero();
   for (int k = 0; k < dim_; ++k) w_F[axes_[k]] += w[k];
-  const Vec3 u = data.X_WB[f].linear() * w_F;
-  const Vec3 p_e = data.X_WB[e].translation(), p_r = data.X_WB[r].translation();
-  const Vec3 v = p_e - p_r;
-  const Vec3 vdot = motion.v_WB[e] - motion.v_WB[r];
-  const Vec3 z = u.cross(motion.w_WB[f]);
-  AddPointJacobianDerivativeTransposeTimes(model, data, motion, e, p_e, u, s, out);
-  AddPointJacobianTransposeTimes(model, data, e, p_e, z, -s, out);
-  AddPointJacobianDerivativeTransposeTimes(model, data, motion, r, p_r, u, -s, out);
-  AddPointJacobianTransposeTimes(model, data, r, p_r, z, s, out);
-  AddRotationalJacobianTransposeTimes(model, data, f, u.cross(vdot) - z.cross(v), s, out);
-  AddRotationalJacobianDerivativeTransposeTimes(model, motion, f, u.cross(v), s, out);
+  AddRelativePositionTransposeTimes(model, data, motion, e, r, f, Vec3::Zero(), w_F, s, out);
   return true;
 }
 
@@ -656,6 +667,36 @@ void GazeTask::DoJacobianDerivative(const Model& model, const Data& data, const 
   const auto Sdot = vd.x() * Jv.row(0) + v.x() * Jdv.row(0) + vd.y() * Jv.row(1) + v.y() * Jdv.row(1);
   Jdot.row(1) = (hdot * Jv.row(2) + h * Jdv.row(2) - kdot * S - k * Sdot) / n2 -
                 (n2dot / (n2 * n2)) * (h * Jv.row(2) - k * S);
+}
+
+// J̇ = A J_v + B J̇_v with the 2 × 3 coefficient matrices of the rows above (J_v, J̇_v the
+// camera-frame relative position's), so J̇ᵀw = J_vᵀ(Aᵀw) + J̇_vᵀ(Bᵀw).
+bool GazeTask::DoAddJacobianDerivativeTransposeTimes(const Model& model, const Data& data, const Motion& motion,
+                                                     const LinkedObjects* links,
+                                                     const Eigen::Ref<const Eigen::VectorXd>& w, double s,
+                                                     Eigen::Ref<Eigen::VectorXd> out) const {
+  const int t = effector_.Resolve(links), c = reference_.Resolve(links);
+  const Mat3& R_WC = data.X_WB[c].linear();
+  const Vec3 v_W = data.X_WB[t].translation() - data.X_WB[c].translation();
+  const Vec3 v = R_WC.transpose() * v_W;
+  const Vec3 vd = R_WC.transpose() * (motion.v_WB[t] - motion.v_WB[c] - motion.w_WB[c].cross(v_W));
+  const double h2 = v.x() * v.x() + v.y() * v.y();
+  const double h = std::sqrt(h2);
+  if (!(h > 1e-12)) return true;  // J̇ is zero there (DoJacobianDerivative)
+  const double h2dot = 2.0 * (v.x() * vd.x() + v.y() * vd.y());
+  const double n2 = h2 + v.z() * v.z();
+  const double hdot = 0.5 * h2dot / h, n2dot = h2dot + 2.0 * v.z() * vd.z();
+  const double k = v.z() / h, kdot = (vd.z() * h - v.z() * hdot) / h2;
+  const double q0 = h2dot / (h2 * h2), q1 = n2dot / (n2 * n2);
+  Eigen::Matrix<double, 2, 3> A, B;
+  A << -vd.y() / h2 + q0 * v.y(), vd.x() / h2 - q0 * v.x(), 0.0,  //
+      (-kdot * v.x() - k * vd.x()) / n2 + q1 * k * v.x(), (-kdot * v.y() - k * vd.y()) / n2 + q1 * k * v.y(),
+      hdot / n2 - q1 * h;
+  B << -v.y() / h2, v.x() / h2, 0.0,  //
+      -k * v.x() / n2, -k * v.y() / n2, h / n2;
+  const Eigen::Vector2d w2 = w.head<2>();
+  AddRelativePositionTransposeTimes(model, data, motion, t, c, c, A.transpose() * w2, B.transpose() * w2, s, out);
+  return true;
 }
 
 }  // namespace motif

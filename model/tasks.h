@@ -264,6 +264,9 @@ class GazeTask final : public Task {
                  Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
   void DoJacobianDerivative(const Model&, const Data&, const Motion&, const LinkedObjects*, Eigen::Ref<Eigen::MatrixXd>,
                             TaskScratch&) const override;
+  bool DoAddJacobianDerivativeTransposeTimes(const Model&, const Data&, const Motion&, const LinkedObjects*,
+                                             const Eigen::Ref<const Eigen::VectorXd>&, double,
+                                             Eigen::Ref<Eigen::VectorXd>) const override;
 };
 
 /// Wraps an angle into (−π, π].

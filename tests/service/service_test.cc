@@ -155,14 +155,17 @@ TEST_F(ServiceTest, DeadlineWithin50ms) {
   ASSERT_TRUE(client.Wait(client.Submit(SmallRequest(1)), 60).has_value());
   std::vector<double> times;
   int with_viapoints = 0;
+  // The deadline itself scales in a sanitized build: there the first solver iteration alone takes
+  // longer than 0.2 s, and a deadline before it leaves no via-points to answer with.
+  const double deadline = Scaled(0.2);
   for (int k = 0; k < 3; ++k) {
     const Clock::time_point t0 = Clock::now();
-    const std::string id = client.Submit(LongRequest(), WithDeadline(0.2));
+    const std::string id = client.Submit(LongRequest(), WithDeadline(deadline));
     const auto a = client.Wait(id, 10);
     const double t = Since(t0);
     ASSERT_TRUE(a.has_value());
-    std::printf("deadline 0.2 s: answered after %.1f ms, status %s (%s), %d iterations in %.1f ms, on the server %.1f ms\n",
-                t * 1e3, a->result.value("status", "").c_str(), a->result.value("message", "").c_str(),
+    std::printf("deadline %.1f s: answered after %.1f ms, status %s (%s), %d iterations in %.1f ms, on the server %.1f ms\n",
+                deadline, t * 1e3, a->result.value("status", "").c_str(), a->result.value("message", "").c_str(),
                 a->result.contains("stats") ? a->result["stats"].value("iterations", 0) : 0,
                 a->result.contains("stats") ? a->result["stats"].value("wall_time_s", 0.0) * 1e3 : 0.0,
                 a->server_time_s * 1e3);
@@ -180,7 +183,7 @@ TEST_F(ServiceTest, DeadlineWithin50ms) {
   if (loaded) {
     EXPECT_LT(times[1], Scaled(1.0));
   } else {
-    EXPECT_LT(std::abs(times[1] - 0.2), Scaled(0.05)) << "median answer time " << times[1] << " s";
+    EXPECT_LT(std::abs(times[1] - deadline), Scaled(0.05)) << "median answer time " << times[1] << " s";
     EXPECT_GE(with_viapoints, 2) << "the best via-points so far were missing";
   }
 }

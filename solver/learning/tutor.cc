@@ -239,6 +239,18 @@ DemonstrationSet Tutor::Generate(std::vector<std::vector<double>>* phase) const 
   std::normal_distribution<double> normal(0.0, 1.0);
   std::uniform_real_distribution<double> uniform(-1.0, 1.0);
   auto gauss = [&](double sigma) { return sigma * normal(rng); };
+  // Several draws in one expression (constructor arguments, the operands of +) come in an
+  // unspecified order: GCC drew them last to first, Clang first to last, so the demonstrations
+  // (and everything learnt from them) depended on the compiler. Each draw is a statement of its
+  // own, in the order GCC's builds have always drawn them (their output is unchanged).
+  auto gauss3 = [&](double sigma) {
+    const double z = gauss(sigma), y = gauss(sigma), x = gauss(sigma);
+    return Eigen::Vector3d(x, y, z);
+  };
+  auto gauss2 = [&](double sigma) {
+    const double y = gauss(sigma), x = gauss(sigma);
+    return Eigen::Vector2d(x, y);
+  };
 
   DemonstrationSet set;
   set.source = "tutor";
@@ -252,8 +264,8 @@ DemonstrationSet Tutor::Generate(std::vector<std::vector<double>>* phase) const 
 
   auto observe = [&](Demonstration& demo, double t, const Eigen::Vector3d& p, const Eigen::Quaterniond& q,
                      const std::string& name) {
-    Eigen::Vector3d noisy = p + Eigen::Vector3d(gauss(o.noise), gauss(o.noise), gauss(o.noise));
-    const Eigen::Vector3d w(gauss(o.rotation_noise), gauss(o.rotation_noise), gauss(o.rotation_noise));
+    const Eigen::Vector3d noisy = p + gauss3(o.noise);
+    const Eigen::Vector3d w = gauss3(o.rotation_noise);
     Eigen::Quaterniond dq(Eigen::AngleAxisd(w.norm(), w.norm() > 0 ? Eigen::Vector3d(w / w.norm()) : Eigen::Vector3d::UnitZ()));
     Eigen::Quaterniond qn = (q * dq).normalized();
     if (qn.w() < 0.0) qn.coeffs() *= -1.0;
@@ -262,15 +274,18 @@ DemonstrationSet Tutor::Generate(std::vector<std::vector<double>>* phase) const 
 
   for (int m = 0; m < o.count; ++m) {
     // Draw everything of this demonstration first, in a fixed order.
-    const Eigen::Vector3d eps1(gauss(o.start_sigma), gauss(o.start_sigma), 0.0);
-    const Eigen::Vector3d eps2(gauss(o.start_sigma), gauss(o.start_sigma), 0.0);
+    const Eigen::Vector2d e1 = gauss2(o.start_sigma);
+    const Eigen::Vector2d e2 = gauss2(o.start_sigma);
+    const Eigen::Vector3d eps1(e1.x(), e1.y(), 0.0), eps2(e2.x(), e2.y(), 0.0);
     Draw d;
     d.start = R_W2.transpose() * (eps1 - eps2);
-    d.goal = Eigen::Vector2d(gauss(o.goal_sigma), gauss(o.goal_sigma));
+    d.goal = gauss2(o.goal_sigma);
     {
       const Eigen::Vector2d c = CarryDirection();
       const Eigen::Vector2d side(-c.y(), c.x());
-      d.via = side * gauss(o.via_sigma) + c * gauss(o.via_along * o.via_sigma);
+      const double along = gauss(o.via_along * o.via_sigma);
+      const double across = gauss(o.via_sigma);
+      d.via = side * across + c * along;
     }
     d.lift = gauss(o.lift_sigma);
     d.yaw = gauss(o.yaw_sigma);

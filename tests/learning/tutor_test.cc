@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace motif::learning {
 namespace {
@@ -34,6 +35,23 @@ TEST(Tutor, DeterministicForASeed) {
   const std::string c = FormatDemonstrations(Tutor(StackSetup(), o).Generate());
   EXPECT_EQ(a, b);
   EXPECT_NE(a, c);
+}
+
+// The draws come in one order whatever the compiler: the first samples of seed 17 are the ones
+// the GCC builds have always written. Clang used to evaluate several draws of one expression in
+// the other order (qx and qz of the rotation noise swapped, other starts), so the sanitizer
+// build learnt another bimanual primitive and failed its experiment. Pinned from the GCC build.
+TEST(Tutor, TheDrawsDoNotDependOnTheCompiler) {
+  TutorOptions o;
+  o.count = 1;
+  o.seed = 17;
+  const std::string text = FormatDemonstrations(Tutor(StackSetup(), o).Generate());
+  std::size_t end = 0;
+  for (int line = 0; line < 3; ++line) end = text.find('\n', end) + 1;
+  EXPECT_EQ(text.substr(0, end),
+            "demo,t,object,px,py,pz,qw,qx,qy,qz\n"
+            "1,0,cup_blue,0.439918095,-0.0198594881,0.750016833,0.96865897,0.00187684627,-0.000809134486,0.248386034\n"
+            "1,0,cup_red,0.417533952,0.221411565,0.749951558,0.996852704,-0.000611355743,-0.000119372875,0.0792735636\n");
 }
 
 TEST(Tutor, MovementsStartAndEndAtRestWithABellShapedSpeed) {

@@ -76,8 +76,12 @@ TEST_F(RobotsExperimentTest, StackSucceedsOnBaxterAndH1WithTheHumanoidsPrimitive
                                     humanoid_demos});
   const std::map<std::string, std::string> grasp_frame{{"baxter", "left_gripper"}, {"h1", "left_grasp"}};
   std::map<std::string, Run> runs;
+  // Unpaced, except in a sanitized build: there the answer comes after the unpaced reach, and the
+  // primitive mean Baxter then runs places 12 mm off (sanitizer run); paced, the optimised
+  // movement is what runs, as in Release.
+  const double speed = kTimeScale > 1 ? 1.0 : 0.0;
   for (const auto& [robot, frame] : grasp_frame)
-    runs[robot] = Experiment(robot, {"stack", "--robot", Source("model/assets/robots/" + robot + ".json")});
+    runs[robot] = Experiment(robot, {"stack", "--robot", Source("model/assets/robots/" + robot + ".json")}, speed);
   Finish(demos, 0, 30.0);
   const json shipped = ReadJson(Source("service/requests/stack.primitive.json"));
   for (const auto& [robot, run] : runs) {

@@ -155,9 +155,11 @@ TEST_F(ServiceTest, DeadlineWithin50ms) {
   ASSERT_TRUE(client.Wait(client.Submit(SmallRequest(1)), 60).has_value());
   std::vector<double> times;
   int with_viapoints = 0;
-  // The deadline itself scales in a sanitized build: there the first solver iteration alone takes
-  // longer than 0.2 s, and a deadline before it leaves no via-points to answer with.
-  const double deadline = Scaled(0.2);
+  // The deadline and its tolerance scale like a solve in a sanitized build (kSolveScale): the
+  // server keeps margins of a few cost evaluations before the deadline (service/dds/worker.cc),
+  // and there an evaluation takes 30 times as long; with kTimeScale alone a 2 s deadline was
+  // answered after 0.98 s, with no iteration done.
+  const double deadline = 0.2 * kSolveScale;
   for (int k = 0; k < 3; ++k) {
     const Clock::time_point t0 = Clock::now();
     const std::string id = client.Submit(LongRequest(), WithDeadline(deadline));
@@ -183,7 +185,7 @@ TEST_F(ServiceTest, DeadlineWithin50ms) {
   if (loaded) {
     EXPECT_LT(times[1], Scaled(1.0));
   } else {
-    EXPECT_LT(std::abs(times[1] - deadline), Scaled(0.05)) << "median answer time " << times[1] << " s";
+    EXPECT_LT(std::abs(times[1] - deadline), 0.05 * kSolveScale) << "median answer time " << times[1] << " s";
     EXPECT_GE(with_viapoints, 2) << "the best via-points so far were missing";
   }
 }

@@ -21,12 +21,16 @@ inline constexpr double kTimeScale = MOTIF_TEST_TIME_SCALE;
 /// `seconds` of wall clock in this build.
 inline constexpr double Scaled(double seconds) { return seconds * kTimeScale; }
 
+/// How much slower a solve (and one cost evaluation) is in this build: a sanitized solve is about
+/// 30 times a Release one, not 10 (stack_obstacle's: 19.2 s against 0.6 s on an idle machine,
+/// 53-64 s beside other builds). For budgets that are made of evaluations: a solver deadline
+/// and the server's margins before it (ServiceTest.DeadlineWithin50ms).
+inline constexpr double kSolveScale = kTimeScale > 1 ? 3 * kTimeScale : 1;
+
 /// The factor by which a paced experiment's --speed (simulated s per wall s) is divided. The
-/// reach that precedes an imitation lasts as long as the optimisation may take; a sanitized
-/// solve is about 30 times a Release one, not 10 (stack_obstacle's: 19.2 s against 0.6 s on an
-/// idle machine, 53-64 s beside other builds), so the last sanitizer run's paced experiments
-/// got their answers after the reach, held, and placed 11-12 mm off against 10 mm. Three times
-/// kTimeScale gives the sanitized solve the reach's wall time, with the machine shared.
-inline constexpr double kPaceScale = kTimeScale > 1 ? 3 * kTimeScale : 1;
+/// reach that precedes an imitation lasts as long as the optimisation may take, so it scales
+/// like a solve: with kTimeScale alone the sanitizer run's paced experiments got their answers
+/// after the reach, held, and placed 11-12 mm off against 10 mm.
+inline constexpr double kPaceScale = kSolveScale;
 
 }  // namespace motif::test

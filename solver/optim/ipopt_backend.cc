@@ -74,15 +74,13 @@ class Adapter : public Ipopt::TNLP {
         return;
       }
       if (have_f_ && !gradient_asked_) last_trial_accepted_ = false;  // the last value's trial was rejected
+      f_x_ = xv;
       if (have_g_ && xv == g_x_) {
-        f_x_ = xv;
         f_ = g_f_;
       } else if (exact_hessian_ && last_trial_accepted_) {
         Gradient(xv);
-        f_x_ = xv;
         f_ = g_f_;
       } else {
-        f_x_ = xv;
         f_ = problem_.Evaluate(f_x_, nullptr);
         Track(f_x_, f_);
       }

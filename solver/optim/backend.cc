@@ -86,6 +86,8 @@ constexpr OptionRule kIpoptOptions[] = {
     {"acceptable_tol", OptionType::kNumber, 0, 1e3, true, nullptr},
     {"acceptable_iter", OptionType::kInteger, 0, 1000, false, nullptr},
     {"print_level", OptionType::kInteger, 0, 12, false, nullptr},
+    {"bound_mult_init_method", OptionType::kChoice, 0, 0, false, "constant|mu-based"},
+    {"bound_mult_init_val", OptionType::kNumber, 0, 1e3, true, nullptr},
 };
 constexpr OptionRule kNloptOptions[] = {
     {"xtol_rel", OptionType::kNumber, 0, 1, false, nullptr},

@@ -26,9 +26,10 @@
 /// The NLopt names LD_SLSQP, LD_MMA, ... are accepted as aliases.
 ///
 /// Statuses: converged (the backend's own convergence test passed; for Ipopt with the exact
-/// Hessian also: the cost stayed within tolerance·max(1, |f|) over the last 3 iterations, since
-/// Ipopt's own test is on the scaled gradient, which a rollout cost with switches may never
-/// meet), iteration limit, time
+/// Hessian also: at an iterate, the model's minimiser over the box predicts a decrease below
+/// tolerance·|f| (lm's test, box_model.h), or the cost stayed within tolerance·max(1, |f|)
+/// over the last 3 iterations, since Ipopt's own test is on the scaled gradient, which a
+/// rollout cost with switches may never meet), iteration limit, time
 /// limit, stalled (the backend stopped because round-off limited its progress before its
 /// convergence test passed: NLopt's ROUNDOFF_LIMITED, Ipopt's Search_Direction_Becomes_Too_Small;
 /// the result is the best point found and
@@ -64,12 +65,16 @@
 ///          acceptable_iter             integer [0, 1000]
 ///          print_level                 integer [0, 12] (Ipopt's iteration lines on stdout: the
 ///                                      DDS worker reads them as progress)
+///          bound_mult_init_method      constant | mu-based
+///          bound_mult_init_val         number (0, 1e3]
 ///          hessian_approximation       exact | limited-memory (default: exact when the problem
 ///                                      has a second-order model)
 ///   Defaults set unless the request sets them (this problem class has bounds only, no
 ///   constraints): max_soc 0 (a second-order correction needs constraints; 3.11 still tries
 ///   them, costing cost evaluations), mumps_mem_percent 5 (MUMPS's reserve), and with the exact
-///   Hessian mu_strategy adaptive (measurements in ipopt_backend.cc).
+///   Hessian mu_strategy adaptive and bound_mult_init_method mu-based (the bound multipliers
+///   start at μ/(distance to the bound) instead of 1: the via-point boxes are seldom active;
+///   measurements in ipopt_backend.cc).
 ///   lm     initial_damping             number (0, 1e6]: μ₀ relative to the largest diagonal
 ///                                      entry of the model (default 1e-3)
 ///   slsqp, mma, lbfgs, bobyqa, cobyla (NLopt)

@@ -7,7 +7,12 @@
 
 #include "model/error.h"
 
+#include "solver/optim/box_model.h"
+
+#include <IpDenseVector.hpp>
 #include <IpIpoptApplication.hpp>
+#include <IpIpoptData.hpp>
+#include <IpIteratesVector.hpp>
 #include <IpTNLP.hpp>
 
 #include <algorithm>
@@ -130,11 +135,19 @@ class Adapter : public Ipopt::TNLP {
   bool eval_jac_g(Index, const Number*, bool, Index, Index, Index*, Index*, Number*) override { return true; }
 
   bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number obj_value, Number, Number, Number, Number,
-                             Number, Number, Number, Index, const Ipopt::IpoptData*,
+                             Number, Number, Number, Index, const Ipopt::IpoptData* ip_data,
                              Ipopt::IpoptCalculatedQuantities*) override {
     iterations_ = iter;
     if (options_.record_history) history_.push_back(obj_value);
     if (options_.time_limit > 0 && Elapsed() > options_.time_limit) time_out_ = true;
+    // With the exact (Gauss–Newton) Hessian: converged when the model at the iterate predicts
+    // a decrease below tolerance·|f| for its minimiser over the box (the lm backend's test,
+    // box_model.h). The iterate's gradient and model are at hand: Ipopt asked for the gradient
+    // there for its own convergence test.
+    if (exact_hessian_ && options_.tolerance >= kFlatMinTolerance && ModelPredictsConvergence(ip_data)) {
+      model_converged_ = true;
+      return false;
+    }
     // With the exact (Gauss–Newton) Hessian: the request's tolerance is a relative tolerance on
     // the cost, so stop when the cost stayed within it over the last kFlatIterations
     // iterations (Ipopt's own test is on the scaled gradient, which a cost with switches in its
@@ -183,6 +196,7 @@ class Adapter : public Ipopt::TNLP {
   std::exception_ptr exception_;  // thrown by the problem: rethrown by SolveIpopt
 
   bool Stopped() const { return time_out_ || non_finite_ || exception_; }
+  bool model_converged_ = false;  // stopped: the model's predicted decrease is below the tolerance
 
  private:
   // Runs one evaluation unless the solve is to stop: at the time limit (checked before every
@@ -212,6 +226,28 @@ class Adapter : public Ipopt::TNLP {
     have_g_ = true;
     Track(g_x_, g_f_);
   }
+  // Whether the current iterate is the point of the last gradient evaluation and the model
+  // there predicts a decrease below the tolerance.
+  bool ModelPredictsConvergence(const Ipopt::IpoptData* ip_data) {
+    if (!have_g_ || !ip_data || !std::isfinite(g_f_)) return false;
+    const Ipopt::SmartPtr<const Ipopt::IteratesVector> curr = ip_data->curr();
+    if (!Ipopt::IsValid(curr)) return false;
+    const auto* x = dynamic_cast<const Ipopt::DenseVector*>(Ipopt::GetRawPtr(curr->x()));
+    if (!x || x->Dim() != g_x_.size()) return false;  // e.g. fixed variables removed
+    if (Eigen::Map<const Eigen::VectorXd>(x->ExpandedValues(), x->Dim()) != g_x_) return false;
+    if (lo_.size() != g_x_.size()) {
+      lo_ = problem_.lower_bounds();
+      hi_ = problem_.upper_bounds();
+    }
+    const double diag_max = std::max(B_.diagonal().cwiseAbs().maxCoeff(), 1e-12);
+    if (!box_.Compute(g_x_, grad_, B_, lo_, hi_, kModelDamping, kModelDamping * diag_max, step_)) return false;
+    const double predicted = BoxModelStep::PredictedDecrease(grad_, B_, step_);
+    return predicted >= 0 && predicted <= options_.tolerance * std::max(std::abs(g_f_), 1e-12);
+  }
+  static constexpr double kModelDamping = 1e-9;  // keeps a singular B factorisable
+  BoxModelStep box_;
+  Eigen::VectorXd lo_, hi_, step_;
+
   void Track(const Eigen::VectorXd& x, double f) {
     if (f < best_f_) {
       best_f_ = f;
@@ -243,10 +279,20 @@ bool SetOption(Ipopt::IpoptApplication& app, const std::string& key, const std::
 // at another trial point, so max_soc 0 (limited-memory: 379 → 327 evaluations, same optimum);
 // mumps_mem_percent 5 (MUMPS's work-space reserve; the default 1000 changes nothing but memory);
 // with the exact (Gauss–Newton) Hessian mu_strategy adaptive (27 iterations, 56 evaluations;
-// monotone 30 and 63, same optimum).
+// monotone 30 and 63, same optimum) and bound_mult_init_method mu-based: the bound
+// multipliers start at μ₀/(distance to the bound) rather than 1, so the barrier does not hold
+// back the first Newton steps in a box that is seldom active. Over the four shipped requests
+// and 24 generated variations (motif bench-gen … --count 6 --seed 5 per scene), with the
+// model's convergence test: 193 → 183 iterations in all, no optimum worse than 1e-4 relative,
+// stack_obstacle 21 → 16 (constant initial multipliers of 1e-6 or 1e-2, a weaker barrier
+// through mu_init 1e-2 or obj_scaling_factor 10 or 100, or no NLP scaling each sent one of the
+// rotate_box requests to the 100-iteration limit).
 std::vector<std::pair<std::string, std::string>> DefaultIpoptOptions(bool exact) {
   std::vector<std::pair<std::string, std::string>> o{{"max_soc", "0"}, {"mumps_mem_percent", "5"}};
-  if (exact) o.emplace_back("mu_strategy", "adaptive");
+  if (exact) {
+    o.emplace_back("mu_strategy", "adaptive");
+    o.emplace_back("bound_mult_init_method", "mu-based");
+  }
   return o;
 }
 
@@ -301,7 +347,10 @@ SolveResult SolveIpopt(Problem& problem, const Eigen::VectorXd& x0, const Solver
   } else {
     switch (status) {
       case Ipopt::User_Requested_Stop:
-        if (nlp->flat_) {
+        if (nlp->model_converged_) {
+          r.status = SolveStatus::kConverged;
+          r.message = "Ipopt: the model's predicted decrease is below the tolerance";
+        } else if (nlp->flat_) {
           r.status = SolveStatus::kConverged;
           r.message = "Ipopt: the cost changed by less than the tolerance over 3 iterations";
         } else {

@@ -2,10 +2,9 @@
 // model (the Gauss–Newton Hessian of a sum of squares: Problem::EvaluateWithModel) with simple
 // bounds, written for the few-variable via-point problem (backend.h documents it).
 #include "solver/optim/backend.h"
+#include "solver/optim/box_model.h"
 
 #include "model/error.h"
-
-#include <Eigen/Cholesky>
 
 #include <algorithm>
 #include <chrono>
@@ -74,11 +73,8 @@ SolveResult SolveLevenbergMarquardt(Problem& problem, const Eigen::VectorXd& x0,
 
     const double diag_max = std::max(cur.B.diagonal().cwiseAbs().maxCoeff(), 1e-12);
     double mu = tau, nu = 2.0;
-    Eigen::VectorXd step(n), p(n), pg(n), rhs, pf;
-    Eigen::MatrixXd M;
-    Eigen::LLT<Eigen::MatrixXd> llt(n);
-    std::vector<int> free;
-    std::vector<char> fixed;
+    Eigen::VectorXd step(n), p(n), pg(n);
+    BoxModelStep box;
     r.status = SolveStatus::kIterationLimit;
     r.message = "lm: evaluation limit reached";
     int rejected_in_row = 0;
@@ -91,55 +87,9 @@ SolveResult SolveLevenbergMarquardt(Problem& problem, const Eigen::VectorXd& x0,
         r.message = "lm: projected gradient is zero";
         break;
       }
-      // Free variables: not held at a bound by a gradient pointing outwards. The damped system
-      // is solved over them; a free variable whose step would leave its box is then fixed at
-      // its bound (its step becomes bound − x) and the others are solved again, so the step
-      // is the damped model's minimiser over the face of the box rather than a clipped one.
-      fixed.assign(n, 0);
-      for (int i = 0; i < n; ++i) {
-        const bool at_lo = cur.x[i] <= lo[i] && cur.g[i] > 0, at_hi = cur.x[i] >= hi[i] && cur.g[i] < 0;
-        if (at_lo || at_hi) fixed[i] = 1;
-      }
-      p.setZero();
-      bool factorised = true;
-      for (int round = 0; round <= n; ++round) {
-        free.clear();
-        for (int i = 0; i < n; ++i)
-          if (!fixed[i]) free.push_back(i);
-        const int nf = static_cast<int>(free.size());
-        if (nf == 0) break;
-        M.resize(nf, nf);
-        rhs.resize(nf);
-        for (int a = 0; a < nf; ++a) {
-          rhs[a] = -cur.g[free[a]];
-          for (int i = 0; i < n; ++i)
-            if (fixed[i]) rhs[a] -= cur.B(free[a], i) * p[i];
-          for (int b = 0; b < nf; ++b) M(a, b) = cur.B(free[a], free[b]);
-          // Marquardt's scaling: damping proportional to the model's own diagonal (floored).
-          M(a, a) += mu * std::max(cur.B(free[a], free[a]), 1e-9 * diag_max);
-        }
-        llt.compute(M);
-        if (llt.info() != Eigen::Success) {
-          factorised = false;
-          break;
-        }
-        pf = llt.solve(rhs);
-        bool clipped = false;
-        for (int a = 0; a < nf; ++a) {
-          const int i = free[a];
-          if (cur.x[i] + pf[a] > hi[i]) {
-            p[i] = hi[i] - cur.x[i];
-            fixed[i] = clipped = true;
-          } else if (cur.x[i] + pf[a] < lo[i]) {
-            p[i] = lo[i] - cur.x[i];
-            fixed[i] = clipped = true;
-          }
-        }
-        if (!clipped) {
-          for (int a = 0; a < nf; ++a) p[free[a]] = pf[a];
-          break;
-        }
-      }
+      // The damped model's minimiser over the box (box_model.h): Marquardt's scaling, the
+      // damping proportional to the model's own diagonal (floored).
+      const bool factorised = box.Compute(cur.x, cur.g, cur.B, lo, hi, mu, 1e-9 * diag_max, p);
       if (!factorised) {
         mu = std::max(mu * nu, kMinReject);
         nu *= 2;
@@ -152,7 +102,7 @@ SolveResult SolveLevenbergMarquardt(Problem& problem, const Eigen::VectorXd& x0,
       }
       trial.x = (cur.x + p).cwiseMax(lo).cwiseMin(hi);
       step = trial.x - cur.x;
-      const double predicted = -(cur.g.dot(step) + 0.5 * step.dot(cur.B * step));
+      const double predicted = BoxModelStep::PredictedDecrease(cur.g, cur.B, step);
       if (step.norm() <= 1e-12 * (1.0 + cur.x.norm()) || !(predicted > 0)) {
         if (rejected_in_row == 0 && step.norm() <= 1e-12 * (1.0 + cur.x.norm())) {
           r.status = SolveStatus::kConverged;

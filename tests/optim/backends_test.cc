@@ -238,6 +238,29 @@ TEST(IpoptExact, TheTrialAfterAnAcceptedPointIsEvaluatedOnce) {
   EXPECT_GT(models, static_cast<int>(p.calls.size()) / 2) << models << " of " << p.calls.size();
 }
 
+// With the exact Hessian, Ipopt stops when the model at an iterate predicts less than
+// tolerance·|f| for its minimiser over the box: on the bounded quadratic (exact model, active
+// bounds) that is the first iterate close enough to clamp(c), long before Ipopt's own test on
+// the barrier problem, and the cost is within the tolerance of the optimum. On Rosenbrock
+// (optimum 0, so the test asks for a decrease below 1e-18) it does not stop early.
+TEST(IpoptExact, StopsWhenTheModelPredictsADecreaseBelowTheTolerance) {
+  CanonicalProblem q = BoundedQuadratic();
+  SolverOptions o;
+  o.name = "ipopt";
+  o.max_iterations = 500;
+  o.tolerance = 1e-6;
+  const SolveResult r = Solve(*q.problem, q.x0, o);
+  ASSERT_EQ(r.status, SolveStatus::kConverged) << r.message;
+  EXPECT_NE(r.message.find("predicted decrease"), std::string::npos) << r.message;
+  EXPECT_LE(r.cost - q.optimal_cost, 1e-6 * q.optimal_cost);
+  EXPECT_LT((r.x - q.solution).cwiseAbs().maxCoeff(), 1e-3);
+
+  CanonicalProblem rb = Rosenbrock(6);
+  const SolveResult s = Solve(*rb.problem, rb.x0, o);
+  ASSERT_EQ(s.status, SolveStatus::kConverged) << s.message;
+  EXPECT_LT((s.x - rb.solution).cwiseAbs().maxCoeff(), 1e-4) << s.message;
+}
+
 TEST(BackendNames, AliasesAndUnknown) {
   EXPECT_EQ(CanonicalBackendName("LD_SLSQP"), "slsqp");
   EXPECT_EQ(CanonicalBackendName("LN_BOBYQA"), "bobyqa");
@@ -260,6 +283,8 @@ TEST(BackendOptions, AllowedOptionsPassThrough) {
   o.extra["limited_memory_max_history"] = "12";
   o.extra["mu_strategy"] = "adaptive";
   o.extra["max_soc"] = "0";
+  o.extra["bound_mult_init_method"] = "constant";
+  o.extra["bound_mult_init_val"] = "1";
   EXPECT_EQ(Solve(*c.problem, c.x0, o).status, SolveStatus::kConverged);
   // A number option written without a decimal point is still a number (Ipopt refused "10" as an
   // integer for its Number-typed obj_scaling_factor until the option's own type was used).
@@ -296,6 +321,8 @@ TEST(BackendOptions, UnknownFileWritingLimitOverridingAndOutOfRangeOptionsAreRef
   ExpectRefused("ipopt", "max_cpu_time", "1000");
   ExpectRefused("ipopt", "tol", "1e-3");
   ExpectRefused("ipopt", "mu_strategy", "sometimes");
+  ExpectRefused("ipopt", "bound_mult_init_method", "zero");
+  ExpectRefused("ipopt", "bound_mult_init_val", "0");
   ExpectRefused("ipopt", "limited_memory_max_history", "12.5");
   ExpectRefused("ipopt", "limited_memory_max_history", "0");
   ExpectRefused("ipopt", "acceptable_tol", "nan");

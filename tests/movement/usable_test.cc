@@ -66,7 +66,7 @@ TEST(Usable, JsonStaysJsonWithIpoptLogs) {
   // still leaves a valid JSON result on stdout.
   nlohmann::json j = Request("stack_left");
   j["solver"]["options"]["print_level"] = "5";
-  j["solver"]["max_iterations"] = 3;
+  j["solver"]["max_iterations"] = 1;  // stack_left converges in 3
   const SolveRun r = Solve(j);
   nlohmann::json res;
   ASSERT_NO_THROW(res = nlohmann::json::parse(r.out)) << r.out.substr(0, 400);

@@ -28,17 +28,28 @@ const std::vector<std::string>& CostTermNames() {
 
 // ---------------------------------------------------------------- least-squares form
 
+namespace {
+// The top-left rows × cols of a buffer that only grows (the sensitivities' column count
+// changes along a rollout: RolloutSensitivity::active_columns).
+Eigen::Block<Eigen::MatrixXd> Grown(Eigen::MatrixXd& m, Eigen::Index rows, Eigen::Index cols) {
+  if (m.rows() < rows || m.cols() < cols) m.resize(std::max(rows, m.rows()), std::max(cols, m.cols()));
+  return m.topLeftCorner(rows, cols);
+}
+}  // namespace
+
 void Roots::Reset(int rows, int P) {
   count = 0;
+  cols = P;
   if (static_cast<int>(index.size()) < rows) index.resize(rows);
   if (rho.size() < rows) rho.resize(rows);
-  if (D.rows() < rows || D.cols() != P) D.resize(std::max<Eigen::Index>(rows, D.rows()), P);
+  if (D.rows() < rows || D.cols() < P)
+    D.resize(std::max<Eigen::Index>(rows, D.rows()), std::max<Eigen::Index>(P, D.cols()));
 }
 
-Eigen::MatrixXd::RowXpr Roots::Add(int k, double rho_k) {
+Eigen::Block<Eigen::MatrixXd> Roots::Add(int k, double rho_k) {
   index[count] = k;
   rho[count] = rho_k;
-  return D.row(count++);
+  return D.block(count++, 0, 1, cols);
 }
 
 double StateTerm::EvaluateRoots(const State&, Eigen::VectorXd*, const Eigen::Ref<const Eigen::MatrixXd>&, Roots&) {
@@ -139,13 +150,14 @@ double ImitationTerm::EvaluateRoots(const State& s, Eigen::VectorXd* grad, const
   if (grad) grad->noalias() += (2.0 * scale) * (residual_.jacobian().transpose() * Pr_);
   const int d = static_cast<int>(r.size());
   const double root_scale = std::sqrt(scale);
-  JS_.noalias() = residual_.jacobian() * S;
+  auto JS = Grown(JS_, d, S.cols());
+  JS.noalias() = residual_.jacobian() * S;
   roots.Reset(d, static_cast<int>(S.cols()));
   const Eigen::MatrixXd& U = root_[s.t];
   for (int i = 0; i < d; ++i) {
     // Row i of U (upper triangular): columns i … d−1.
     const double rho = root_scale * U.row(i).tail(d - i).dot(r.tail(d - i));
-    roots.Add(i, rho).noalias() = root_scale * (U.row(i).tail(d - i) * JS_.bottomRows(d - i));
+    roots.Add(i, rho).noalias() = root_scale * (U.row(i).tail(d - i) * JS.bottomRows(d - i));
   }
   return scale * d2;
 }
@@ -178,10 +190,11 @@ double FinalTargetTerm::EvaluateRoots(const State& s, Eigen::VectorXd* grad,
   const Eigen::VectorXd& r = residual_.value();
   Pr_ = precision_.cwiseProduct(r);
   if (grad) grad->noalias() += 2.0 * (residual_.jacobian().transpose() * Pr_);
-  JS_.noalias() = residual_.jacobian() * S;
+  auto JS = Grown(JS_, r.size(), S.cols());
+  JS.noalias() = residual_.jacobian() * S;
   for (int i = 0; i < r.size(); ++i) {
     const double w = std::sqrt(precision_[i]);
-    roots.Add(i, w * r[i]) = w * JS_.row(i);
+    roots.Add(i, w * r[i]) = w * JS.row(i);
   }
   return r.dot(Pr_);
 }

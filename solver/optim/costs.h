@@ -30,13 +30,16 @@ namespace motif::opt {
 /// 2 DᵀD (gauss_newton.h). Buffers grow on first use and are reused (no allocation after).
 struct Roots {
   int count = 0;
+  int cols = 0;  ///< P: the columns of D in use (D may have more, from a wider S before)
   std::vector<int> index;
   Eigen::VectorXd rho;
   Eigen::MatrixXd D;
   /// count = 0 with room for `rows` rows of P columns.
   void Reset(int rows, int P);
-  /// Appends root k with value ρ; returns the row of D to fill.
-  Eigen::MatrixXd::RowXpr Add(int k, double rho_k);
+  /// Appends root k with value ρ; returns the row of D to fill (its first `cols` entries).
+  Eigen::Block<Eigen::MatrixXd> Add(int k, double rho_k);
+  /// The filled part of D: count × cols.
+  auto Filled() const { return D.topLeftCorner(count, cols); }
 };
 
 class StateTerm {

@@ -2,6 +2,7 @@
 
 #include "model/error.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace motif::opt {
@@ -44,7 +45,9 @@ void RolloutSensitivity::Start(const Controller& c, const RolloutResult& r, cons
   S_.setZero();
   R_.setZero();
   V_.setZero();
+  A_.setZero();
   t_ = 0;
+  active_ = 0;
 }
 
 void RolloutSensitivity::StackedJacobian(const Controller& c, const LinkedObjects* links,
@@ -64,18 +67,27 @@ void RolloutSensitivity::Step(const Controller& c, const RolloutResult& r, const
   const double dt = r.dt;
   const Attractor& att = c.attractor();
 
-  // Attractor: R̃_{t+1}, Ṽ_{t+1} from the target sensitivity of step t.
-  A_.setZero();
+  // Attractor: R̃_{t+1}, Ṽ_{t+1} from the target sensitivity of step t. The columns that can
+  // be nonzero from here on: those of every via-point step t's targets come from.
   const int k = r.active[t];
   if (k >= 0)
     for (int i = 0; i < m; ++i) {
-      const int src = att.sources()(i, k), j = row_of_[i];
-      if (src >= 0 && j >= 0) A_(i, src * d_ + j) = 1.0;
+      const int src = att.sources()(i, k);
+      if (src >= 0 && row_of_[i] >= 0) active_ = std::max(active_, (src + 1) * d_);
     }
+  const int Pa = active_;
+  auto A = A_.leftCols(Pa);
+  A.setZero();
+  if (k >= 0)
+    for (int i = 0; i < m; ++i) {
+      const int src = att.sources()(i, k), j = row_of_[i];
+      if (src >= 0 && j >= 0) A(i, src * d_ + j) = 1.0;
+    }
+  auto R = R_.leftCols(Pa), V = V_.leftCols(Pa), S = S_.leftCols(Pa);
   for (int i = 0; i < m; ++i) {
     const double w = att.omega()[i], z = att.zeta()[i];
-    V_.row(i) += dt * (w * w * (A_.row(i) - R_.row(i)) - 2.0 * z * w * V_.row(i));
-    R_.row(i) += dt * V_.row(i);
+    V.row(i) += dt * (w * w * (A.row(i) - R.row(i)) - 2.0 * z * w * V.row(i));
+    R.row(i) += dt * V.row(i);
   }
 
   // IK step t, linearised along S_t.
@@ -94,35 +106,36 @@ void RolloutSensitivity::Step(const Controller& c, const RolloutResult& r, const
   Size(tmp_, m, P_);
   Size(dEr_, m, m);
   Size(dEx_, m, m);
+  auto dE = dE_.leftCols(Pa), rhs = rhs_.leftCols(Pa), dz = dz_.leftCols(Pa), tmp = tmp_.leftCols(Pa);
   // de = K (∂Err/∂r R̃_{t+1} + ∂Err/∂x J S_t), per task block.
-  tmp_.noalias() = J * S_;
+  tmp.noalias() = J * S;
   const auto& tasks = c.tasks();
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     const int o = c.task_offset(static_cast<int>(i)), d = tasks[i]->dim();
     auto dE_dr = dEr_.topLeftCorner(d, d);
     auto dE_dx = dEx_.topLeftCorner(d, d);
     tasks[i]->ErrorJacobians(r.reference.col(t + 1).segment(o, d), r.x.col(t).segment(o, d), dE_dr, dE_dx);
-    dE_.middleRows(o, d).noalias() = (K * s) * (dE_dr * R_.middleRows(o, d));
-    dE_.middleRows(o, d).noalias() += (K * s) * (dE_dx * tmp_.middleRows(o, d));
+    dE.middleRows(o, d).noalias() = (K * s) * (dE_dr * R.middleRows(o, d));
+    dE.middleRows(o, d).noalias() += (K * s) * (dE_dx * tmp.middleRows(o, d));
   }
   // dz = s α W⁻¹ ∇²H S_t.
-  dz_.setZero();
+  dz.setZero();
   if (!c.secondary_costs().empty() && alpha > 0) {
     if (hv_.size() != n) hv_.resize(n);
-    for (int p = 0; p < P_; ++p) {
+    for (int p = 0; p < Pa; ++p) {
       hv_.setZero();
-      for (const auto& cost : c.secondary_costs()) cost->AddHessianTimes(c.model(), data, S_.col(p), hv_);
-      dz_.col(p) = alpha * Wd.cwiseProduct(hv_);
+      for (const auto& cost : c.secondary_costs()) cost->AddHessianTimes(c.model(), data, S.col(p), hv_);
+      dz.col(p) = alpha * Wd.cwiseProduct(hv_);
     }
   }
   // db = −S_t on joints held at a position bound; those joints have W⁻¹ = 0, so δq_i = b_i.
-  // rhs = s de − J db + J dz (dJ terms below) — dz_ is reused as (dz − db) here.
+  // rhs = s de − J db + J dz (dJ terms below) — dz is reused as (dz − db) here.
   for (int i = 0; i < n; ++i) {
     const int code = r.saturation(i, t);
-    if (code == -1 || code == 1) dz_.row(i) = S_.row(i);  // dz_i = 0 there (W⁻¹_ii = 0): dz − db = S_t
+    if (code == -1 || code == 1) dz.row(i) = S.row(i);  // dz_i = 0 there (W⁻¹_ii = 0): dz − db = S_t
   }
-  rhs_ = dE_;
-  rhs_.noalias() += J * dz_;  // −J db + J dz
+  rhs = dE;
+  rhs.noalias() += J * dz;  // −J db + J dz
   if (mode == SensitivityMode::kExact) {
     if (!data_ || static_cast<int>(data_->X_WB.size()) != c.model().num_bodies())
       data_ = std::make_unique<Data>(c.model());
@@ -132,7 +145,7 @@ void RolloutSensitivity::Step(const Controller& c, const RolloutResult& r, const
     if (xs_.size() != m) xs_.resize(m);
     if (col_.size() != n) col_.resize(n);
     const Eigen::VectorXd JtY_w = Wd.cwiseProduct(J.transpose() * y);  // W⁻¹ Jᵀ y
-    for (int p = 0; p < P_; ++p) {
+    for (int p = 0; p < Pa; ++p) {
       const double norm = S_.col(p).norm();
       if (norm == 0.0) {
         dJy_.col(p).setZero();
@@ -148,18 +161,19 @@ void RolloutSensitivity::Step(const Controller& c, const RolloutResult& r, const
       dJy_.col(p).noalias() = Jp_.transpose() * y;
       col_ = Wd.cwiseProduct(dJy_.col(p));
       // − dJ b + dJ z − dA y,  dA y = dJ W⁻¹ Jᵀ y + J W⁻¹ dJᵀ y.
-      rhs_.col(p).noalias() += Jp_ * (z - b - JtY_w);
-      rhs_.col(p).noalias() -= J * col_;
+      rhs.col(p).noalias() += Jp_ * (z - b - JtY_w);
+      rhs.col(p).noalias() -= J * col_;
     }
   }
   // dy = A⁻¹ rhs; S_{t+1} = S_t + W⁻¹ (Jᵀ dy + dJᵀ y) − (dz − db).
-  L.solveInPlace(rhs_);
-  L.adjoint().solveInPlace(rhs_);
+  L.solveInPlace(rhs);
+  L.adjoint().solveInPlace(rhs);
   Size(JtY_, n, P_);
-  JtY_.noalias() = J.transpose() * rhs_;
-  if (mode == SensitivityMode::kExact) JtY_ += dJy_;
-  S_ += Wd.asDiagonal() * JtY_;
-  S_ -= dz_;
+  auto JtY = JtY_.leftCols(Pa);
+  JtY.noalias() = J.transpose() * rhs;
+  if (mode == SensitivityMode::kExact) JtY += dJy_.leftCols(Pa);
+  S += Wd.asDiagonal() * JtY;
+  S -= dz;
   ++t_;
 }
 

@@ -53,6 +53,11 @@ class RolloutSensitivity {
   void Start(const Controller& c, const RolloutResult& r, const std::vector<int>& rows);
   /// S_t (nq × P) of the current state t (0 after Start).
   const Eigen::MatrixXd& S() const { return S_; }
+  /// The number of leading columns of S_t that can be nonzero: a via-point's variables reach
+  /// the rollout only once it (or a later via-point taking its value) becomes active, and the
+  /// via-points are active in order, so the columns of later via-points are still zero. Step
+  /// works on these columns only (the others stay exactly 0); callers may too.
+  int active_columns() const { return active_; }
   int t() const { return t_; }
   int num_variables() const { return P_; }
   /// Advances S_t to S_{t+1}. `data` holds the kinematics of q_t (ForwardKinematics done; used
@@ -64,7 +69,7 @@ class RolloutSensitivity {
   void StackedJacobian(const Controller& c, const LinkedObjects* links, const Eigen::Ref<const Eigen::VectorXd>& q,
                        Eigen::MatrixXd& J);
 
-  int t_ = 0, P_ = 0, d_ = 0;
+  int t_ = 0, P_ = 0, d_ = 0, active_ = 0;
   std::vector<int> row_of_;     // task row → index j in rows, or −1
   Eigen::MatrixXd S_, R_, V_, A_;  // nq × P; m × P (reference, velocity, target)
   Eigen::MatrixXd dE_, rhs_, JtY_, dz_, tmp_, dEr_, dEx_, dJ_, Jp_, Jm_, dJy_;

@@ -82,13 +82,15 @@ bool MovementProblem::has_hessian_model() const {
 }
 
 void MovementProblem::Accumulate(const Roots& r, double weight, Eigen::Index offset, RootVector* out) {
+  // Only the first r.cols columns of J_ρ can be nonzero (RolloutSensitivity::active_columns).
   if (r.count == 0 || weight == 0.0) return;
-  B_.selfadjointView<Eigen::Lower>().rankUpdate(r.D.topRows(r.count).transpose(), 2.0 * weight);
+  if (r.cols > 0)
+    B_.topLeftCorner(r.cols, r.cols).selfadjointView<Eigen::Lower>().rankUpdate(r.Filled().transpose(), 2.0 * weight);
   if (!out) return;
   const double c = std::sqrt(weight);
   for (int i = 0; i < r.count; ++i) {
     (*out->rho)[offset + r.index[i]] = c * r.rho[i];
-    out->J->row(offset + r.index[i]) = c * r.D.row(i);
+    out->J->row(offset + r.index[i]).head(r.cols) = c * r.D.row(i).head(r.cols);
   }
 }
 
@@ -141,7 +143,8 @@ double MovementProblem::Run(const Eigen::VectorXd& theta, bool want_state_gradie
       const WeightedStateTerm& w = setup_.state_terms[i];
       if (want_model) {
         gcol_.setZero();
-        values_[i] += w.weight * w.term->EvaluateRoots(s, want_state_gradient ? &gcol_ : nullptr, sens_.S(), roots_);
+        values_[i] += w.weight * w.term->EvaluateRoots(s, want_state_gradient ? &gcol_ : nullptr,
+                                                       sens_.S().leftCols(sens_.active_columns()), roots_);
         if (want_state_gradient) G_.col(t) += w.weight * gcol_;
         Accumulate(roots_, w.weight, roots ? offset[i] + static_cast<Eigen::Index>(t) * w.term->num_roots(model) : 0,
                    roots);
@@ -158,7 +161,9 @@ double MovementProblem::Run(const Eigen::VectorXd& theta, bool want_state_gradie
     if (t > 0)
       for (std::size_t i = 0; i < setup_.trajectory_terms.size(); ++i) {
         const WeightedTrajectoryTerm& w = setup_.trajectory_terms[i];
-        w.term->StepRoots(rollout_.q.col(t - 1), rollout_.q.col(t), rollout_.dt, S_prev_, sens_.S(), roots_);
+        const int Pa = sens_.active_columns();  // S_{t−1}'s columns beyond are zero too
+        w.term->StepRoots(rollout_.q.col(t - 1), rollout_.q.col(t), rollout_.dt, S_prev_.leftCols(Pa),
+                          sens_.S().leftCols(Pa), roots_);
         const std::size_t slot = setup_.state_terms.size() + i;
         Accumulate(roots_, w.weight,
                    roots ? offset[slot] + static_cast<Eigen::Index>(t - 1) * w.term->num_step_roots(model.nq()) : 0,

@@ -522,27 +522,56 @@ bool PositionTask::DoAddJacobianDerivativeTransposeTimes(const Model& model, con
   return true;
 }
 
-void EulerTask::DoJacobianDerivative(const Model& model, const Data& data, const Motion& motion,
-                                     const LinkedObjects* links, Eigen::Ref<Eigen::MatrixXd> Jdot,
-                                     TaskScratch& scratch) const {
-  // J = N D with N = E(x)⁻¹ R_Rᵀ, D = Jw_E − Jw_R; J̇ = Ṅ D + N Ḋ with
-  // Ṅ = −E⁻¹ Ė N − N [ω_R]×, Ė = ∂E/∂β β̇ + ∂E/∂γ γ̇, ẋ = N (ω_E − ω_R).
-  const int e = effector_.Resolve(links), r = reference_.Resolve(links);
-  const int nq = model.nq();
+namespace {
+
+// N = E(x)⁻¹ R_Rᵀ and Ṅ = −E⁻¹ Ė N − N [ω_R]× of the Euler task's J = N D (D = Jw_E − Jw_R),
+// with Ė = ∂E/∂β β̇ + ∂E/∂γ γ̇ and ẋ = N (ω_E − ω_R).
+void EulerMaps(const Data& data, const Motion& motion, int e, int r, Mat3& N, Mat3& Ndot) {
   const Mat3 R_RW = data.X_WB[r].linear().transpose();
-  const Vec3 abc = FromRotation(R_RW * data.X_WB[e].linear());
-  const auto [D, Dd] = RelativeRotationalJacobians(model, data, motion, e, r, scratch);
-  Eigen::MatrixXd& Jf = scratch.Get(4, nq);
+  const Vec3 abc = EulerTask::FromRotation(R_RW * data.X_WB[e].linear());
   const Mat3 Einv = EulerRateMap(abc).inverse();
-  const Mat3 N = Einv * R_RW;
+  N = Einv * R_RW;
   const Vec3 xdot = N * (motion.w_WB[e] - motion.w_WB[r]);
   Mat3 dE_db, dE_dg;
   EulerRateMapDerivatives(abc, dE_db, dE_dg);
   const Mat3 Edot = dE_db * xdot[1] + dE_dg * xdot[2];
-  const Mat3 Ndot = -Einv * Edot * N - N * Skew(motion.w_WB[r]);
+  Ndot = -Einv * Edot * N - N * Skew(motion.w_WB[r]);
+}
+
+}  // namespace
+
+void EulerTask::DoJacobianDerivative(const Model& model, const Data& data, const Motion& motion,
+                                     const LinkedObjects* links, Eigen::Ref<Eigen::MatrixXd> Jdot,
+                                     TaskScratch& scratch) const {
+  // J = N D, J̇ = Ṅ D + N Ḋ (EulerMaps).
+  const int e = effector_.Resolve(links), r = reference_.Resolve(links);
+  const int nq = model.nq();
+  const auto [D, Dd] = RelativeRotationalJacobians(model, data, motion, e, r, scratch);
+  Eigen::MatrixXd& Jf = scratch.Get(4, nq);
+  Mat3 N, Ndot;
+  EulerMaps(data, motion, e, r, N, Ndot);
   Jf.noalias() = Ndot * D;
   Jf.noalias() += N * Dd;
   for (int k = 0; k < dim_; ++k) Jdot.row(k) = Jf.row(angles_[k]);
+}
+
+bool EulerTask::DoAddJacobianDerivativeTransposeTimes(const Model& model, const Data& data, const Motion& motion,
+                                                      const LinkedObjects* links,
+                                                      const Eigen::Ref<const Eigen::VectorXd>& w, double s,
+                                                      Eigen::Ref<Eigen::VectorXd> out) const {
+  // J̇ᵀw = Dᵀ (Ṅᵀ w_F) + Ḋᵀ (Nᵀ w_F), w_F the rows' weights on (α, β, γ); D and Ḋ as
+  // differences of the two bodies' rotational Jacobians and their derivatives.
+  const int e = effector_.Resolve(links), r = reference_.Resolve(links);
+  Mat3 N, Ndot;
+  EulerMaps(data, motion, e, r, N, Ndot);
+  Vec3 w_F = Vec3::Zero();
+  for (int k = 0; k < dim_; ++k) w_F[angles_[k]] += w[k];
+  const Vec3 a = Ndot.transpose() * w_F, b = N.transpose() * w_F;
+  AddRotationalJacobianTransposeTimes(model, data, e, a, s, out);
+  AddRotationalJacobianTransposeTimes(model, data, r, a, -s, out);
+  AddRotationalJacobianDerivativeTransposeTimes(model, motion, e, b, s, out);
+  AddRotationalJacobianDerivativeTransposeTimes(model, motion, r, b, -s, out);
+  return true;
 }
 
 void PolarTask::DoJacobianDerivative(const Model& model, const Data& data, const Motion& motion,

@@ -163,6 +163,9 @@ class EulerTask final : public Task {
                  Eigen::Ref<Eigen::MatrixXd>, TaskScratch*) const override;
   void DoJacobianDerivative(const Model&, const Data&, const Motion&, const LinkedObjects*, Eigen::Ref<Eigen::MatrixXd>,
                             TaskScratch&) const override;
+  bool DoAddJacobianDerivativeTransposeTimes(const Model&, const Data&, const Motion&, const LinkedObjects*,
+                                             const Eigen::Ref<const Eigen::VectorXd>&, double,
+                                             Eigen::Ref<Eigen::VectorXd>) const override;
 
  private:
   std::vector<int> angles_;

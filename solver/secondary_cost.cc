@@ -57,6 +57,12 @@ void JointLimitCost::AddHessianTimes(const Model& model, const Data& data, const
     throw InputError("joint limit cost Hessian: expected vectors of size " + std::to_string(model.nq()));
   residual_.AddBarrierHessianTimes(data.q, weight_, v, out);
 }
+bool JointLimitCost::AddHessianDiagonal(const Model& model, const Data& data, Eigen::Ref<Eigen::VectorXd> diag) const {
+  if (diag.size() != model.nq())
+    throw InputError("joint limit cost Hessian: expected a diagonal of size " + std::to_string(model.nq()));
+  residual_.AddBarrierHessianDiagonal(data.q, weight_, diag);
+  return true;
+}
 double JointLimitCost::RelativeMargin(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q) {
   if (q.size() != model.nq())
     throw InputError("joint limit margin: expected q of size " + std::to_string(model.nq()) + ", got " +

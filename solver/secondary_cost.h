@@ -43,6 +43,15 @@ class SecondaryCost {
   /// out += ∇²H(data.q) v. The default throws std::logic_error (no Hessian).
   virtual void AddHessianTimes(const Model& model, const Data& data, const Eigen::Ref<const Eigen::VectorXd>& v,
                                Eigen::Ref<Eigen::VectorXd> out) const;
+  /// For a diagonal ∇²H (each coordinate's cost alone): adds its diagonal at data.q to `diag`
+  /// and returns true, so that ∇²H times many vectors is one pass. The default returns false
+  /// and adds nothing.
+  virtual bool AddHessianDiagonal(const Model& model, const Data& data, Eigen::Ref<Eigen::VectorXd> diag) const {
+    (void)model;
+    (void)data;
+    (void)diag;
+    return false;
+  }
 
  protected:
   virtual double DoEvaluate(const Model& model, const Data& data, Eigen::Ref<Eigen::VectorXd> gradient) = 0;
@@ -70,6 +79,7 @@ class JointLimitCost final : public SecondaryCost {
   bool has_hessian() const override { return true; }
   void AddHessianTimes(const Model& model, const Data& data, const Eigen::Ref<const Eigen::VectorXd>& v,
                        Eigen::Ref<Eigen::VectorXd> out) const override;
+  bool AddHessianDiagonal(const Model& model, const Data& data, Eigen::Ref<Eigen::VectorXd> diag) const override;
 
   /// Smallest distance to a limit over the limited joints, relative to the range (0: at a
   /// limit, 0.5: every joint centred; negative: outside). Infinity without limited joints.

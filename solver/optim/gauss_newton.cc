@@ -122,10 +122,19 @@ void RolloutSensitivity::Step(const Controller& c, const RolloutResult& r, const
   dz.setZero();
   if (!c.secondary_costs().empty() && alpha > 0) {
     if (hv_.size() != n) hv_.resize(n);
-    for (int p = 0; p < Pa; ++p) {
-      hv_.setZero();
-      for (const auto& cost : c.secondary_costs()) cost->AddHessianTimes(c.model(), data, S.col(p), hv_);
-      dz.col(p) = alpha * Wd.cwiseProduct(hv_);
+    // Diagonal Hessians (the joint-limit cost) in one pass; any other, column by column.
+    hv_.setZero();
+    bool diagonal = true;
+    for (const auto& cost : c.secondary_costs()) diagonal = cost->AddHessianDiagonal(c.model(), data, hv_) && diagonal;
+    if (diagonal) {
+      hv_ = alpha * Wd.cwiseProduct(hv_);
+      dz.noalias() = hv_.asDiagonal() * S;
+    } else {
+      for (int p = 0; p < Pa; ++p) {
+        hv_.setZero();
+        for (const auto& cost : c.secondary_costs()) cost->AddHessianTimes(c.model(), data, S.col(p), hv_);
+        dz.col(p) = alpha * Wd.cwiseProduct(hv_);
+      }
     }
   }
   // db = −S_t on joints held at a position bound; those joints have W⁻¹ = 0, so δq_i = b_i.

@@ -103,18 +103,32 @@ double JointLimitResidual::Barrier(const Eigen::VectorXd& q, double scale, Eigen
   return H;
 }
 
+namespace {
+// b″(s)/m² = 6s/m² of coordinate i's two barriers, in the same order as the gradient's.
+double BarrierCurvature(double lo, double hi, double m, double scale) {
+  double h = 0.0;
+  if (lo > 0.0) h += 6.0 * scale * lo / (m * m);
+  if (hi > 0.0) h += 6.0 * scale * hi / (m * m);
+  return h;
+}
+}  // namespace
+
 void JointLimitResidual::AddBarrierHessianTimes(const Eigen::VectorXd& q, double scale,
                                                 const Eigen::Ref<const Eigen::VectorXd>& v,
                                                 Eigen::Ref<Eigen::VectorXd> out) const {
   for (int i = 0; i < band_.size(); ++i) {
     const double m = band_[i];
     if (m == 0.0) continue;
-    const double lo = lower_depth(q, i), hi = upper_depth(q, i);
-    // b″(s)/m² = 6s/m², in the same order as above.
-    double h = 0.0;
-    if (lo > 0.0) h += 6.0 * scale * lo / (m * m);
-    if (hi > 0.0) h += 6.0 * scale * hi / (m * m);
-    out[i] += h * v[i];
+    out[i] += BarrierCurvature(lower_depth(q, i), upper_depth(q, i), m, scale) * v[i];
+  }
+}
+
+void JointLimitResidual::AddBarrierHessianDiagonal(const Eigen::VectorXd& q, double scale,
+                                                   Eigen::Ref<Eigen::VectorXd> diag) const {
+  for (int i = 0; i < band_.size(); ++i) {
+    const double m = band_[i];
+    if (m == 0.0) continue;
+    diag[i] += BarrierCurvature(lower_depth(q, i), upper_depth(q, i), m, scale);
   }
 }
 

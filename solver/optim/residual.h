@@ -106,6 +106,8 @@ class JointLimitResidual {
   /// out += scale · ∇²(Σ b) v (diagonal: b″(u)/m_i²; exact, the residual is linear).
   void AddBarrierHessianTimes(const Eigen::VectorXd& q, double scale, const Eigen::Ref<const Eigen::VectorXd>& v,
                               Eigen::Ref<Eigen::VectorXd> out) const;
+  /// diag += scale · diag(∇²(Σ b)), the same entries.
+  void AddBarrierHessianDiagonal(const Eigen::VectorXd& q, double scale, Eigen::Ref<Eigen::VectorXd> diag) const;
 
  private:
   Eigen::VectorXd lower_, upper_, band_;

@@ -181,9 +181,9 @@ void CheckAll(const Model& model, const std::vector<Case>& cases, const LinkedOb
         EXPECT_LT(r.vector_error, 1e-12) << model.name() << " task " << c.task->name() << " J̇ᵀw trial " << trial;
       }
     }
-    // Position and gaze tasks have the vector form (the reverse pass of the rollout adjoint uses it).
+    // Position, gaze and Euler tasks have the vector form (the reverse pass of the rollout adjoint uses it).
     const std::string kind = c.task->kind();
-    if (kind == "position" || kind == "gaze") EXPECT_EQ(vector_forms, used_dot) << c.task->name();
+    if (kind == "position" || kind == "gaze" || kind == "euler") EXPECT_EQ(vector_forms, used_dot) << c.task->name();
     EXPECT_GE(used_dot, 4) << "too few usable configurations for J̇ of " << c.task->name();
     std::printf("%s %-16s J̇ vs differences of J: %.1e (%d states)\n", model.name().c_str(), c.task->name().c_str(),
                 worst, used_dot);

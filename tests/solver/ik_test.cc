@@ -248,6 +248,12 @@ TEST(IkStep, JointLimitCostGradientAndHessianMatchFiniteDifferences) {
       Eigen::VectorXd Hv = Eigen::VectorXd::Zero(4);
       cost.AddHessianTimes(model, data, Eigen::VectorXd::Unit(4, i), Hv);
       EXPECT_NEAR(Hv[i], (gp[i] - gm[i]) / (2 * h), 1e-4);
+      // The Hessian is diagonal: its column i has no other entry, and the diagonal form agrees.
+      for (int k = 0; k < 4; ++k)
+        if (k != i) EXPECT_EQ(Hv[k], 0.0);
+      Eigen::VectorXd diag = Eigen::VectorXd::Zero(4);
+      ASSERT_TRUE(cost.AddHessianDiagonal(model, data, diag));
+      EXPECT_DOUBLE_EQ(diag[i], Hv[i]);
     }
   }
 }

@@ -89,6 +89,65 @@ void Distances(const CollisionModel& cm, const Data& data, CollisionData& cd, st
   if (best_pair) *best_pair = best_i;
 }
 
+}  // namespace
+
+// CollisionData's temporal coherence (collision.h, BeginSequence), used by Cost below.
+struct CollisionCoherence {
+  // Starts a query of the sequence.
+  static void NewQuery(const CollisionModel& cm, CollisionData& cd) {
+    if (cd.travel_.size() != static_cast<std::size_t>(cm.shape_set()->num_shapes()))
+      cd.travel_.assign(cm.shape_set()->num_shapes(), CollisionData::ShapeTravel{});
+    if (cd.bounds_.size() != cm.shape_pairs().size()) cd.bounds_.assign(cm.shape_pairs().size(), CollisionData::PairBound{});
+    ++cd.query_;
+    cd.skips_ = 0;
+  }
+  // Travel of shape s up to this query: the displacement of its points since the last update
+  // is at most |Δc| + r ‖ΔR‖_F (|R'p − Rp| ≤ ‖R' − R‖₂ |p| ≤ ‖R' − R‖_F r).
+  static double Travel(const CollisionModel& cm, const Data& data, CollisionData& cd, int s) {
+    CollisionData::ShapeTravel& st = cd.travel_[s];
+    if (st.query == cd.query_) return st.travel;
+    const Iso3& X = cd.narrow_phase.Pose(data, s);
+    if (st.query != 0)
+      st.travel += (X.translation() - st.last.translation()).norm() +
+                   cm.shape_set()->shapes()[s].bounding_radius * (X.linear() - st.last.linear()).norm();
+    st.last = X;
+    st.query = cd.query_;
+    return st.travel;
+  }
+  // Whether shape pair k is still at least `margin` apart; then r gets the decayed bound.
+  static bool Skip(const CollisionModel& cm, const Data& data, CollisionData& cd, int k, double margin,
+                   PairDistance& r) {
+    CollisionData::PairBound& b = cd.bounds_[k];
+    if (!b.valid) return false;
+    const ShapePair& sp = cm.shape_pairs()[k];
+    const double moved = Travel(cm, data, cd, sp.shape_a) + Travel(cm, data, cd, sp.shape_b) - b.travel_at;
+    if (!(b.lower - moved >= margin)) return false;
+    r.exact = false;
+    r.distance = b.lower - moved;
+    r.shape_pair = k;
+    ++cd.skips_;
+    return true;
+  }
+  // After the narrow phase of shape pair k: remember a bound at least the margin.
+  static void Record(const CollisionModel& cm, const Data& data, CollisionData& cd, int k, double margin,
+                     const PairDistance& r) {
+    CollisionData::PairBound& b = cd.bounds_[k];
+    b.valid = !r.exact && r.distance >= margin && std::isfinite(r.distance);
+    if (!b.valid) return;
+    const ShapePair& sp = cm.shape_pairs()[k];
+    b.lower = r.distance;
+    b.travel_at = Travel(cm, data, cd, sp.shape_a) + Travel(cm, data, cd, sp.shape_b);
+  }
+};
+
+void CollisionData::BeginSequence() {
+  in_sequence_ = true;
+  for (auto& t : travel_) t = ShapeTravel{};
+  for (auto& b : bounds_) b.valid = false;
+}
+
+namespace {
+
 double Cost(const CollisionModel& cm, const Model& model, const Data& data, CollisionData& cd,
             std::span<const int> pairs, double margin, Eigen::Ref<Eigen::VectorXd>& grad) {
   if (!(margin > 0.0) || !std::isfinite(margin))
@@ -98,6 +157,8 @@ double Cost(const CollisionModel& cm, const Model& model, const Data& data, Coll
     throw InputError("proximity cost: gradient has " + std::to_string(grad.size()) + " entries, expected nq = " +
                      std::to_string(model.nq()));
   BeginQuery(cm, data, cd);
+  const bool coherent = cd.in_sequence();
+  if (coherent) CollisionCoherence::NewQuery(cm, cd);
   const int np = cm.num_pairs();
   double H = 0.0;
   for (int i : pairs) {
@@ -109,7 +170,12 @@ double Cost(const CollisionModel& cm, const Model& model, const Data& data, Coll
     pr = PairDistance{};
     for (int k = p.first_shape_pair; k < p.first_shape_pair + p.num_shape_pairs; ++k) {
       PairDistance& r = cd.shape_results[k];
+      if (coherent && CollisionCoherence::Skip(cm, data, cd, k, margin, r)) {
+        if (r.distance < pr.distance || pr.shape_pair < 0) pr = r;
+        continue;
+      }
       ShapePairDistance(cm, data, cd, k, margin, r);
+      if (coherent) CollisionCoherence::Record(cm, data, cd, k, margin, r);
       if (r.distance < pr.distance || pr.shape_pair < 0) pr = r;
       if (!r.exact || r.distance >= margin) continue;
       double dh = 0.0;

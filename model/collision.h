@@ -104,6 +104,43 @@ class CollisionData {
   std::vector<PairDistance> pair_results;
   /// The narrow-phase state the queries below use (shape poses, libccd objects).
   ShapeQuery narrow_phase;
+
+  /// Temporal coherence for ProximityCost along one trajectory: after BeginSequence, the
+  /// proximity queries on this CollisionData are taken as successive states of one motion.
+  /// A shape pair whose lower bound b (bounding spheres or separating axis) was at least the
+  /// margin at some earlier state of the sequence is skipped while b minus the largest
+  /// displacement of any point of its two shapes since then, ≤ Σ (|Δc| + r ‖ΔR‖_F) over the
+  /// states (c the shape's origin, R its rotation, r its bounding radius), is still at least
+  /// the margin: its distance cannot be below the margin, so its penalty is 0 as before, and
+  /// the cost, gradient and results of the pairs within the margin are unchanged. The skipped
+  /// pair's shape_results entry keeps that decayed bound (exact = false). EndSequence (or
+  /// BeginSequence again) forgets it all; the other queries ignore it.
+  void BeginSequence();
+  void EndSequence() {
+    in_sequence_ = false;
+    skips_ = 0;
+  }
+  bool in_sequence() const { return in_sequence_; }
+  /// Shape pairs the last proximity query skipped by temporal coherence.
+  int coherence_skips() const { return skips_; }
+
+ private:
+  friend struct CollisionCoherence;
+  struct ShapeTravel {
+    Iso3 last = Iso3::Identity();
+    double travel = 0.0;       // bound on the displacement of any point since the sequence began
+    unsigned query = 0;        // query of `last` (0: not seen in this sequence)
+  };
+  struct PairBound {
+    double lower = 0.0;        // a lower bound of the distance at the check …
+    double travel_at = 0.0;    // … when the two shapes' travel summed to this
+    bool valid = false;
+  };
+  bool in_sequence_ = false;
+  unsigned query_ = 0;
+  int skips_ = 0;
+  std::vector<ShapeTravel> travel_;
+  std::vector<PairBound> bounds_;
 };
 
 /// Distances of the given pairs (indices into cmodel.pairs(); all pairs in the overloads
@@ -132,7 +169,8 @@ double ProximityPenalty(double d, double margin, double* dh = nullptr);
 /// bound of at least `margin` (bounding spheres or a separating axis) are skipped before the
 /// narrow phase (their h is 0). Fills cdata's
 /// results of the pairs it evaluates. Throws InputError for margin ≤ 0, a grad of the wrong
-/// size, or a mismatched model/data.
+/// size, or a mismatched model/data. Within a sequence (CollisionData::BeginSequence), pairs
+/// far from the margin are skipped by temporal coherence, with the same cost and gradient.
 double ProximityCost(const CollisionModel& cmodel, const Model& model, const Data& data, CollisionData& cdata,
                      double margin, Eigen::Ref<Eigen::VectorXd> grad);
 double ProximityCost(const CollisionModel& cmodel, const Model& model, const Data& data, CollisionData& cdata,

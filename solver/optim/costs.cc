@@ -206,7 +206,7 @@ CollisionTerm::CollisionTerm(std::shared_ptr<const CollisionModel> cmodel, std::
                 margin > 0 ? margin : throw InputError("collision cost: margin must be > 0")) {}
 
 double CollisionTerm::Evaluate(const State& s, Eigen::VectorXd* grad) {
-  residual_.Compute(s.model, s.data);
+  residual_.Compute(s.model, s.data, s.t);
   const double margin = residual_.cutoff();
   double H = 0.0;
   for (int k = 0; k < residual_.size(); ++k) {
@@ -221,7 +221,7 @@ double CollisionTerm::Evaluate(const State& s, Eigen::VectorXd* grad) {
 
 double CollisionTerm::EvaluateRoots(const State& s, Eigen::VectorXd* grad, const Eigen::Ref<const Eigen::MatrixXd>& S,
                                     Roots& roots) {
-  residual_.Compute(s.model, s.data);
+  residual_.Compute(s.model, s.data, s.t);
   const double margin = residual_.cutoff();
   const double sqrt_dt = std::sqrt(s.dt);
   roots.Reset(residual_.size(), static_cast<int>(S.cols()));

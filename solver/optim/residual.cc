@@ -155,6 +155,14 @@ void DistanceResidual::Compute(const Model& model, const Data& data) {
   // The model's proximity query fills every shape pair of the given body pairs: exact where
   // the bounding spheres are closer than the cutoff, a bound otherwise. Its returned penalty
   // and (empty) gradient are not used; the activation is applied by the caller.
+  cdata_.EndSequence();
+  last_t_ = -1;
+  ProximityCost(*cmodel_, model, data, cdata_, std::span<const int>(pairs_), cutoff_, unused_);
+}
+
+void DistanceResidual::Compute(const Model& model, const Data& data, int t) {
+  if (t <= 0 || t != last_t_ + 1 || !cdata_.in_sequence()) cdata_.BeginSequence();
+  last_t_ = t;
   ProximityCost(*cmodel_, model, data, cdata_, std::span<const int>(pairs_), cutoff_, unused_);
 }
 

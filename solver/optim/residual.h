@@ -131,6 +131,11 @@ class DistanceResidual {
 
   /// Distances at the state held by `data` (after ForwardKinematics).
   void Compute(const Model& model, const Data& data);
+  /// The same for state t of a trajectory: states t = 0, 1, 2, … in order are one sequence
+  /// (CollisionData::BeginSequence: pairs that stay beyond the cutoff are skipped by temporal
+  /// coherence, same results within the cutoff); t = 0, or any t that does not follow the
+  /// last, starts a new one.
+  void Compute(const Model& model, const Data& data, int t);
   /// Shape pairs of the selected body pairs, in order (the residual's components).
   int size() const { return static_cast<int>(shape_pairs_.size()); }
   /// Component k: its shape pair's result of the last Compute.
@@ -141,6 +146,7 @@ class DistanceResidual {
  private:
   std::shared_ptr<const CollisionModel> cmodel_;
   CollisionData cdata_;
+  int last_t_ = -1;  // state of the last Compute(model, data, t); −1: none
   std::vector<int> pairs_;
   std::vector<int> shape_pairs_;
   double cutoff_;

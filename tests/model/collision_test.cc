@@ -894,6 +894,54 @@ TEST(ProximityGradient, CarriedObjectGetsArmGradient) {
   EXPECT_GE(checked, 4);
 }
 
+// Temporal coherence (CollisionData::BeginSequence): along a trajectory, and across jumps
+// between unrelated configurations, the cost, the gradient and every result within the margin
+// are bit-identical to independent queries, while pairs far from the margin are skipped.
+TEST(ProximityCost, SequenceSkipsFarPairsWithIdenticalResults) {
+  const Model m = TestRobot();
+  const CollisionModel cm(m);
+  const std::vector<int> pairs = AllPairs(cm);
+  const double margin = 0.08;
+  std::mt19937 rng(5);
+  Data data(m);
+  CollisionData plain(cm), seq(cm);
+  seq.BeginSequence();
+  Eigen::VectorXd g0(m.nq()), g1(m.nq());
+  int skips = 0, active = 0, states = 0;
+  for (int leg = 0; leg < 6; ++leg) {
+    // A straight line between two random configurations in 60 steps; the sequence goes on
+    // across the jump to the next leg's start.
+    const Eigen::VectorXd a = RandomConfiguration(m, rng), b = RandomConfiguration(m, rng);
+    for (int t = 0; t <= 60; ++t, ++states) {
+      const Eigen::VectorXd q = a + (b - a) * (t / 60.0);
+      ForwardKinematics(m, data, q);
+      g0.setZero();
+      g1.setZero();
+      const double H0 = ProximityCost(cm, m, data, plain, pairs, margin, g0);
+      const double H1 = ProximityCost(cm, m, data, seq, pairs, margin, g1);
+      ASSERT_EQ(H0, H1) << "leg " << leg << " step " << t;
+      ASSERT_TRUE(g0 == g1) << "leg " << leg << " step " << t;
+      for (std::size_t k = 0; k < cm.shape_pairs().size(); ++k) {
+        const PairDistance& r0 = plain.shape_results[k];
+        const PairDistance& r1 = seq.shape_results[k];
+        const bool within = r0.exact && r0.distance < margin;
+        active += within;
+        ASSERT_EQ(within, r1.exact && r1.distance < margin) << "shape pair " << k;
+        if (within) ASSERT_EQ(r0.distance, r1.distance) << "shape pair " << k;
+        if (!r1.exact) ASSERT_GE(r1.distance, margin) << "a skipped pair's bound";
+        if (r0.exact && !r1.exact) ASSERT_GE(r0.distance, margin) << "skipped although within the margin";
+      }
+      skips += seq.coherence_skips();
+      EXPECT_EQ(plain.coherence_skips(), 0);
+    }
+  }
+  EXPECT_GT(active, 0);
+  EXPECT_GT(skips, static_cast<int>(cm.shape_pairs().size()) * states / 4)
+      << "few far pairs skipped: " << skips << " of " << cm.shape_pairs().size() * states;
+  seq.EndSequence();
+  EXPECT_FALSE(seq.in_sequence());
+}
+
 TEST(ProximityCost, InputErrors) {
   const Model m = TestRobot();
   const CollisionModel cm(m);

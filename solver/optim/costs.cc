@@ -30,9 +30,11 @@ const std::vector<std::string>& CostTermNames() {
 
 namespace {
 // The top-left rows × cols of a buffer that only grows (the sensitivities' column count
-// changes along a rollout: RolloutSensitivity::active_columns).
+// changes along a rollout: RolloutSensitivity::active_columns, 0 at the first state). It
+// keeps at least one row and column, so that blocks of it, even empty ones, point into memory.
 Eigen::Block<Eigen::MatrixXd> Grown(Eigen::MatrixXd& m, Eigen::Index rows, Eigen::Index cols) {
-  if (m.rows() < rows || m.cols() < cols) m.resize(std::max(rows, m.rows()), std::max(cols, m.cols()));
+  if (m.rows() < std::max<Eigen::Index>(rows, 1) || m.cols() < std::max<Eigen::Index>(cols, 1))
+    m.resize(std::max<Eigen::Index>({rows, m.rows(), 1}), std::max<Eigen::Index>({cols, m.cols(), 1}));
   return m.topLeftCorner(rows, cols);
 }
 }  // namespace
@@ -42,8 +44,9 @@ void Roots::Reset(int rows, int P) {
   cols = P;
   if (static_cast<int>(index.size()) < rows) index.resize(rows);
   if (rho.size() < rows) rho.resize(rows);
-  if (D.rows() < rows || D.cols() < P)
-    D.resize(std::max<Eigen::Index>(rows, D.rows()), std::max<Eigen::Index>(P, D.cols()));
+  // At least one column (P is 0 at a rollout's first state), so D's rows point into memory.
+  if (D.rows() < rows || D.cols() < std::max(P, 1))
+    D.resize(std::max<Eigen::Index>(rows, D.rows()), std::max<Eigen::Index>({P, D.cols(), 1}));
 }
 
 Eigen::Block<Eigen::MatrixXd> Roots::Add(int k, double rho_k) {

@@ -71,7 +71,10 @@ TEST_F(ServiceTest, FiveClientsTenRequestsEach) {
       nlohmann::json o = fast;
       o.merge_patch({{"name", name}, {"viapoints", K}, {"solver", {{"max_iterations", 2}}}});
       const std::string req = WriteRequest(name, o);
-      script += std::string(MOTIF_EXE) + " request " + req + " --json --timeout 120 --domain " + std::to_string(domain_) +
+      // The client's own timeout scales as the test's limits do (support/time_scale.h).
+      const int timeout = static_cast<int>(Scaled(120.0));
+      script += std::string(MOTIF_EXE) + " request " + req + " --json --timeout " + std::to_string(timeout) +
+                " --domain " + std::to_string(domain_) +
                 " -o " + (dir_ / (name + ".out.json")).string() + " > /dev/null || echo fail " + name + "\n";
     }
     clients.push_back(Start({"/bin/sh", "-c", script}, (dir_ / ("client" + std::to_string(c) + ".txt")).string()));

@@ -44,9 +44,7 @@ void Roots::Reset(int rows, int P) {
   cols = P;
   if (static_cast<int>(index.size()) < rows) index.resize(rows);
   if (rho.size() < rows) rho.resize(rows);
-  // At least one column (P is 0 at a rollout's first state), so D's rows point into memory.
-  if (D.rows() < rows || D.cols() < std::max(P, 1))
-    D.resize(std::max<Eigen::Index>(rows, D.rows()), std::max<Eigen::Index>({P, D.cols(), 1}));
+  Grown(D, rows, P);
 }
 
 Eigen::Block<Eigen::MatrixXd> Roots::Add(int k, double rho_k) {

@@ -34,6 +34,13 @@ void RolloutSensitivity::Start(const Controller& c, const RolloutResult& r, cons
       throw InputError("rollout sensitivity: task row " + std::to_string(rows[j]) + " out of range");
     row_of_[rows[j]] = j;
   }
+  const Attractor& att = c.attractor();
+  width_.assign(K, 0);
+  for (int k = 0; k < K; ++k)
+    for (int i = 0; i < m; ++i) {
+      const int src = att.sources()(i, k);
+      if (src >= 0 && row_of_[i] >= 0) width_[k] = std::max(width_[k], (src + 1) * d_);
+    }
   for (const auto& cost : c.secondary_costs())
     if (!cost->has_hessian())
       throw InputError(std::string("rollout sensitivity: secondary cost '") + cost->name() +
@@ -70,11 +77,7 @@ void RolloutSensitivity::Step(const Controller& c, const RolloutResult& r, const
   // Attractor: R̃_{t+1}, Ṽ_{t+1} from the target sensitivity of step t. The columns that can
   // be nonzero from here on: those of every via-point step t's targets come from.
   const int k = r.active[t];
-  if (k >= 0)
-    for (int i = 0; i < m; ++i) {
-      const int src = att.sources()(i, k);
-      if (src >= 0 && row_of_[i] >= 0) active_ = std::max(active_, (src + 1) * d_);
-    }
+  if (k >= 0) active_ = std::max(active_, width_[k]);
   const int Pa = active_;
   auto A = A_.leftCols(Pa);
   A.setZero();

@@ -71,6 +71,7 @@ class RolloutSensitivity {
 
   int t_ = 0, P_ = 0, d_ = 0, active_ = 0;
   std::vector<int> row_of_;     // task row → index j in rows, or −1
+  std::vector<int> width_;      // via-point k → columns its targets reach: d·(1 + latest source)
   Eigen::MatrixXd S_, R_, V_, A_;  // nq × P; m × P (reference, velocity, target)
   Eigen::MatrixXd dE_, rhs_, JtY_, dz_, tmp_, dEr_, dEx_, dJ_, Jp_, Jm_, dJy_;
   Eigen::VectorXd xs_, qp_, hv_, col_;
